@@ -1,0 +1,1 @@
+"""Learners that map a correction matrix to a tool transform."""

@@ -1,0 +1,1 @@
+"""Benchmark grid, reports and performance benchmarks."""

@@ -1,0 +1,1 @@
+"""MJCF and mesh assets, installed as ``tooltransfer_env.models`` (see ``assets.py``)."""
