@@ -1,0 +1,58 @@
+"""The DMP task model reproduces keyframe demonstrations; Plan validates and interpolates."""
+
+import numpy as np
+import pytest
+
+from tooltransfer_env import geometry as geo
+from tooltransfer_env.plan import Plan
+from tooltransfer_env.skills.dmp import TaskModel, keyframe_trajectory, minimum_jerk
+
+
+def demo_keyframes(k: int = 9):
+    rng = np.random.default_rng(3)
+    positions = np.array([0.45, 0.0, 0.2]) + rng.uniform(-0.1, 0.1, size=(k, 3))
+    quats = geo.multiply(
+        np.array([0.0, 1.0, 0.0, 0.0]),
+        geo.quat_from_axis_angle(rng.normal(size=(k, 3)), rng.uniform(0, 0.6, size=k)),
+    )
+    return geo.make_pose(positions, quats), np.arange(k) * 1.2
+
+
+def test_minimum_jerk_endpoints_and_monotone():
+    s = np.linspace(0, 1, 101)
+    values = minimum_jerk(s)
+    assert values[0] == 0.0 and values[-1] == 1.0
+    assert np.all(np.diff(values) >= 0)
+
+
+def test_keyframe_trajectory_passes_through_keyframes():
+    poses, times = demo_keyframes()
+    dense_times, dense = keyframe_trajectory(poses, times)
+    for pose, t in zip(poses, times, strict=True):
+        i = int(np.argmin(np.abs(dense_times - t)))
+        assert np.linalg.norm(dense[i, :3] - pose[:3]) < 1e-9
+        assert geo.quat_angle(dense[i, 3:], pose[3:]) < 1e-6
+
+
+def test_dmp_reproduces_demonstration_keyframes_within_a_millimetre():
+    poses, times = demo_keyframes()
+    plan = TaskModel(poses, times).plan()
+    planned = plan.keyframe_poses()
+    position_error, angle_error = geo.pose_distance(planned, poses)
+    assert position_error.max() < 1e-3
+    assert np.degrees(angle_error).max() < 0.5
+    assert plan.duration == pytest.approx(times[-1], abs=0.02)
+
+
+def test_plan_validation_and_transform():
+    poses, times = demo_keyframes()
+    plan = TaskModel(poses, times, constraints=("free",) + ("position",) * 8).plan()
+    shifted = plan.transformed(lambda p: p + np.array([0, 0, 0.1, 0, 0, 0, 0]))
+    np.testing.assert_allclose(shifted.poses[:, 2] - plan.poses[:, 2], 0.1)
+    assert shifted.constraints == plan.constraints
+    with pytest.raises(ValueError, match="NaN"):
+        Plan(plan.times, np.full_like(plan.poses, np.nan), plan.keyframe_times)
+    with pytest.raises(ValueError, match="at least one keyframe"):
+        Plan(plan.times, plan.poses, np.zeros(0))
+    with pytest.raises(ValueError, match="constraint"):
+        Plan(plan.times, plan.poses, plan.keyframe_times, ("sideways",) * len(times))

@@ -1,0 +1,1 @@
+"""Task scenes (hooking, sweeping, hammering): objects, reset, metric, tooltip waypoints."""
