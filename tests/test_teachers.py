@@ -1,0 +1,72 @@
+"""The geometric teacher's corrections: ideal pose, noise statistics, outliers, determinism."""
+
+import numpy as np
+import pytest
+
+from tooltransfer_env import geometry as geo
+from tooltransfer_env.teachers import (
+    TEACHER_PROFILES,
+    GeometricTeacher,
+    TeacherSettings,
+    teacher_settings,
+)
+
+OFFSET = geo.make_pose([0.02, -0.05, 0.08], geo.quat_from_axis_angle([1, 2, 0], 0.4))
+ATTEMPTED = geo.make_pose([0.5, 0.1, 0.2], geo.quat_from_axis_angle([0, 1, 0], 3.0))
+
+
+def test_perfect_teacher_returns_attempted_composed_with_true_offset():
+    teacher = GeometricTeacher(OFFSET, "perfect", np.random.default_rng(0))
+    answer = teacher.correct(ATTEMPTED, "position")
+    np.testing.assert_allclose(answer.pose[:3], geo.compose(ATTEMPTED, OFFSET)[:3], atol=1e-12)
+    assert geo.quat_angle(answer.pose[3:], geo.compose(ATTEMPTED, OFFSET)[3:]) < 1e-7
+    assert answer.corrected and not answer.outlier
+
+
+def test_free_keyframes_are_confirmed_unchanged():
+    teacher = GeometricTeacher(OFFSET, "sloppy", np.random.default_rng(0))
+    answer = teacher.correct(ATTEMPTED, "free")
+    np.testing.assert_array_equal(answer.pose, geo.as_pose(ATTEMPTED))
+    assert not answer.corrected
+
+
+def test_noise_statistics_match_settings():
+    settings = TeacherSettings(position_sigma=0.004, rotation_sigma=np.radians(2.0))
+    teacher = GeometricTeacher(OFFSET, settings, np.random.default_rng(1))
+    ideal = teacher.ideal(ATTEMPTED)
+    answers = np.stack([teacher.correct(ATTEMPTED, "position").pose for _ in range(4000)])
+    position_noise = answers[:, :3] - ideal[:3]
+    rotation_noise = geo.quat_to_rotvec(geo.multiply(answers[:, 3:], geo.conjugate(ideal[3:])))
+    for noise, sigma in ((position_noise, 0.004), (rotation_noise, np.radians(2.0))):
+        np.testing.assert_allclose(noise.mean(axis=0), 0.0, atol=4 * sigma / np.sqrt(4000))
+        np.testing.assert_allclose(noise.std(axis=0), sigma, rtol=0.05)
+
+
+def test_outlier_rate_matches_probability():
+    settings = TeacherSettings(outlier_probability=0.25)
+    teacher = GeometricTeacher(OFFSET, settings, np.random.default_rng(2))
+    answers = [teacher.correct(ATTEMPTED, "orientation") for _ in range(2000)]
+    rate = np.mean([a.outlier for a in answers])
+    assert rate == pytest.approx(0.25, abs=0.03)
+    ideal = teacher.ideal(ATTEMPTED)
+    moved = [geo.position_distance(a.pose, ideal) for a in answers if a.outlier]
+    assert min(moved) > 0 and max(moved) <= np.sqrt(3) * settings.outlier_position + 1e-12
+
+
+def test_same_seed_same_corrections():
+    def run(seed):
+        teacher = GeometricTeacher(OFFSET, "sloppy", np.random.default_rng(seed))
+        return np.stack([teacher.correct(ATTEMPTED, "position").pose for _ in range(20)])
+
+    np.testing.assert_array_equal(run(5), run(5))
+    assert not np.array_equal(run(5), run(6))
+
+
+def test_profiles_and_bad_settings():
+    assert teacher_settings("paper") is TEACHER_PROFILES["paper"]
+    with pytest.raises(ValueError, match="valid teacher profiles: paper, perfect, sloppy"):
+        teacher_settings("lazy")
+    with pytest.raises(ValueError, match="position_sigma"):
+        TeacherSettings(position_sigma=-1.0)
+    with pytest.raises(ValueError, match="outlier_probability"):
+        TeacherSettings(outlier_probability=1.5)

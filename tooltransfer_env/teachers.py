@@ -1,0 +1,135 @@
+"""Simulated teachers that correct the gripper pose at a keyframe (paper Sec. 5.2, Eq. 3).
+
+A teacher sees the EE pose the arm attempted with the replacement tool and returns the pose
+it confirms.  The :class:`GeometricTeacher` knows the tools' true geometry: at a keyframe
+that constrains the tooltip it returns the pose that puts the replacement tool's task
+tooltip where the source tool's tooltip was (``attempted ∘ X``, X the true EE-frame tool
+transform); at a free-transit keyframe it confirms the pose unchanged.  Its corrections
+carry explicit, seeded imperfections:
+
+* per-axis Gaussian noise on the 6-D pose (Eq. 3): ``σ_position`` (m) on x, y, z in the
+  world frame and ``σ_rotation`` (rad) on the three components of a world-frame rotation
+  vector that is pre-multiplied onto the ideal orientation;
+* with probability ``outlier_probability`` a correction is an outlier: the ideal pose is
+  displaced by a uniformly random offset of up to ``outlier_position`` (m, per axis) and
+  ``outlier_rotation`` (rad, about a random axis) - a teacher who grabbed the arm wrongly.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from tooltransfer_env import geometry as geo
+from tooltransfer_env.geometry import Array
+from tooltransfer_env.validation import check_choice
+
+
+@dataclass(frozen=True)
+class TeacherSettings:
+    """How imperfect a simulated teacher is; all defaults describe a perfect teacher."""
+
+    position_sigma: float = 0.0
+    """Std of the per-axis position noise (m)."""
+    rotation_sigma: float = 0.0
+    """Std of each rotation-vector component of the orientation noise (rad)."""
+    outlier_probability: float = 0.0
+    """Probability that a correction is an outlier."""
+    outlier_position: float = 0.08
+    """Largest per-axis position displacement of an outlier (m)."""
+    outlier_rotation: float = np.radians(40.0)
+    """Largest rotation of an outlier (rad)."""
+
+    def __post_init__(self) -> None:
+        for name, value in asdict(self).items():
+            if not np.isfinite(value) or value < 0:
+                raise ValueError(f"teacher setting {name} must be finite and >= 0; got {value}")
+        if self.outlier_probability > 1:
+            raise ValueError(f"outlier_probability must be <= 1; got {self.outlier_probability}")
+
+    def to_dict(self) -> dict[str, float]:
+        """Plain-float dictionary (JSON-serializable) of the settings."""
+        return {name: float(value) for name, value in asdict(self).items()}
+
+
+TEACHER_PROFILES: dict[str, TeacherSettings] = {
+    "perfect": TeacherSettings(),
+    # A careful person guiding the arm by hand: a few millimetres and degrees.
+    "paper": TeacherSettings(position_sigma=0.003, rotation_sigma=np.radians(1.5)),
+    # A hurried teacher: more noise and one correction in ten grabbed wrongly.
+    "sloppy": TeacherSettings(
+        position_sigma=0.008, rotation_sigma=np.radians(4.0), outlier_probability=0.1
+    ),
+}
+"""Named teacher profiles; ``paper`` is the benchmark default."""
+
+
+def teacher_settings(profile: str | TeacherSettings) -> TeacherSettings:
+    """Settings of a named profile (or the given settings); unknown names list the profiles."""
+    if isinstance(profile, TeacherSettings):
+        return profile
+    return TEACHER_PROFILES[check_choice("teacher profile", profile, TEACHER_PROFILES)]
+
+
+@dataclass(frozen=True)
+class Correction:
+    """One teacher answer at a keyframe."""
+
+    pose: Array
+    """The confirmed EE pose."""
+    corrected: bool
+    """Whether the teacher moved the arm (False: confirmed the attempted pose)."""
+    outlier: bool
+    """Whether this correction was drawn as an outlier."""
+
+
+class GeometricTeacher:
+    """Corrects keyframes with the true tool transform, plus seeded noise and outliers.
+
+    Args:
+        true_offset: EE-frame transform X (7-vector pose) of the task, from
+            :func:`tooltransfer_env.tools.ground_truth.true_transform`.
+        settings: a profile name from :data:`TEACHER_PROFILES` or :class:`TeacherSettings`.
+        rng: the generator every random draw comes from.
+    """
+
+    def __init__(
+        self,
+        true_offset: ArrayLike,
+        settings: str | TeacherSettings,
+        rng: np.random.Generator,
+    ) -> None:
+        self.true_offset = geo.as_pose(true_offset, "true offset")
+        self.settings = teacher_settings(settings)
+        self.rng = rng
+
+    def ideal(self, attempted: ArrayLike) -> Array:
+        """The noise-free corrected pose ``attempted ∘ X``."""
+        return geo.compose(attempted, self.true_offset)
+
+    def correct(self, attempted: ArrayLike, constraint: str) -> Correction:
+        """The teacher's answer for a keyframe with the given constraint label."""
+        attempted = geo.as_pose(attempted, "attempted pose")
+        if constraint == "free":
+            return Correction(attempted, corrected=False, outlier=False)
+        pose = self.ideal(attempted)
+        outlier = bool(self.rng.random() < self.settings.outlier_probability)
+        if outlier:
+            pose = self._displace(pose)
+        pose = self._add_noise(pose)
+        return Correction(pose, corrected=True, outlier=outlier)
+
+    def _add_noise(self, pose: Array) -> Array:
+        position = pose[:3] + self.rng.normal(0.0, self.settings.position_sigma, 3)
+        rotation = geo.quat_from_rotvec(self.rng.normal(0.0, self.settings.rotation_sigma, 3))
+        return geo.make_pose(position, geo.canonical(geo.multiply(rotation, pose[3:])))
+
+    def _displace(self, pose: Array) -> Array:
+        settings = self.settings
+        position = pose[:3] + self.rng.uniform(-1, 1, 3) * settings.outlier_position
+        axis = self.rng.normal(size=3)
+        angle = self.rng.uniform(-1, 1) * settings.outlier_rotation
+        rotation = geo.quat_from_axis_angle(axis, angle)
+        return geo.make_pose(position, geo.canonical(geo.multiply(rotation, pose[3:])))
