@@ -5,7 +5,7 @@ import pytest
 
 from tooltransfer_env import geometry as geo
 from tooltransfer_env.plan import Plan
-from tooltransfer_env.skills.dmp import TaskModel, keyframe_trajectory, minimum_jerk
+from tooltransfer_env.skills.dmp import TaskModel, keyframe_trajectory
 
 
 def demo_keyframes(k: int = 9):
@@ -16,13 +16,6 @@ def demo_keyframes(k: int = 9):
         geo.quat_from_axis_angle(rng.normal(size=(k, 3)), rng.uniform(0, 0.6, size=k)),
     )
     return geo.make_pose(positions, quats), np.arange(k) * 1.2
-
-
-def test_minimum_jerk_endpoints_and_monotone():
-    s = np.linspace(0, 1, 101)
-    values = minimum_jerk(s)
-    assert values[0] == 0.0 and values[-1] == 1.0
-    assert np.all(np.diff(values) >= 0)
 
 
 def test_keyframe_trajectory_passes_through_keyframes():

@@ -16,17 +16,12 @@ from numpy.typing import ArrayLike
 from tooltransfer_env import geometry as geo
 from tooltransfer_env.geometry import Array
 from tooltransfer_env.plan import Plan
+from tooltransfer_env.robot.trajectory import PosePath
 
 DEFAULT_DT = 0.01
 """Planning step (s) of the dense trajectory."""
 DEFAULT_WEIGHTS_PER_DIM = 50
 """Basis functions per dimension; 50 reproduces 8-12 keyframes to well under 1 mm."""
-
-
-def minimum_jerk(fraction: Array) -> Array:
-    """Minimum-jerk time scaling ``10s³ − 15s⁴ + 6s⁵`` of ``fraction`` in ``[0, 1]``."""
-    s = np.clip(fraction, 0.0, 1.0)
-    return s**3 * (10.0 + s * (-15.0 + 6.0 * s))
 
 
 def keyframe_trajectory(
@@ -39,15 +34,11 @@ def keyframe_trajectory(
         raise ValueError(
             f"need K >= 2 keyframe poses (K, 7) and K times; got {poses.shape}, {times.shape}"
         )
-    if not np.all(np.isfinite(times)) or np.any(np.diff(times) <= 0):
-        raise ValueError(f"keyframe times must be finite and strictly increasing: {times}")
-    dense_times = np.arange(times[0], times[-1] + 0.5 * dt, dt)
-    segment = np.clip(np.searchsorted(times, dense_times, side="right") - 1, 0, len(times) - 2)
-    fraction = minimum_jerk((dense_times - times[segment]) / (times[segment + 1] - times[segment]))
-    start, end = poses[segment], poses[segment + 1]
-    positions = start[:, :3] + fraction[:, None] * (end[:, :3] - start[:, :3])
-    quats = geo.slerp(start[:, 3:], end[:, 3:], fraction)
-    return dense_times, np.concatenate([positions, quats], axis=1)
+    if not np.all(np.isfinite(times)):
+        raise ValueError(f"keyframe times must be finite: {times}")
+    path = PosePath(poses[0], poses[1:], np.diff(times))
+    dense_times = np.arange(0.0, path.duration + 0.5 * dt, dt)
+    return dense_times + times[0], np.stack([path.pose_at(t) for t in dense_times])
 
 
 class TaskModel:

@@ -1,0 +1,80 @@
+"""A short scripted run of the arm: IK targets on the tabletop, tracked with full physics.
+
+``tooltransfer-demo`` samples reachable tabletop TCP poses (seeded), follows a min-jerk path
+through them with the task-space controller in the arm scene, prints how closely the TCP
+passed each target, and saves a rendered picture of the final state.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from tooltransfer_env import assets
+from tooltransfer_env.robot import (
+    ForwardKinematics,
+    TaskSpaceController,
+    follow,
+    tabletop_targets,
+)
+from tooltransfer_env.robot.names import HOME_KEY
+
+SEGMENT_DURATION = 1.5
+"""Seconds per segment between targets."""
+
+
+def run(targets: int, seed: int, picture: Path, size: int) -> float:
+    """Follow ``targets`` random tabletop poses; print errors, save a picture, return max mm."""
+    model = mujoco.MjModel.from_xml_path(str(assets.arm_scene_xml()))
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(
+        model, data, mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, HOME_KEY)
+    )
+    mujoco.mj_forward(model, data)
+    poses = tabletop_targets(ForwardKinematics(model), targets, np.random.default_rng(seed))
+    controller = TaskSpaceController(model)
+    path = controller.keyframe_path(data, poses, np.full(targets, SEGMENT_DURATION))
+    trace = follow(model, data, path, controller=controller)
+    print(f"{'target':>6} {'x':>7} {'y':>7} {'z':>7} {'error mm':>9} {'error °':>8}")
+    for i, (pose, mm, rad) in enumerate(
+        zip(poses, trace.position_errors * 1e3, trace.rotation_errors, strict=True)
+    ):
+        print(
+            f"{i:>6} {pose[0]:7.3f} {pose[1]:7.3f} {pose[2]:7.3f} {mm:9.2f} {np.degrees(rad):8.3f}"
+        )
+    worst = float(trace.position_errors.max() * 1e3)
+    print(
+        f"max error {worst:.2f} mm, {np.degrees(trace.rotation_errors.max()):.3f}°; "
+        f"IK failures {trace.ik_failures}/{trace.control_steps}"
+    )
+    with mujoco.Renderer(model, size, size) as renderer:
+        renderer.update_scene(data, camera="workspace")
+        image = renderer.render()
+    import matplotlib.pyplot as plt
+
+    plt.imsave(picture, image)
+    print(f"saved {picture}")
+    return worst
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Command-line entry point (``tooltransfer-demo``)."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--targets", type=int, default=8, help="number of IK targets (default 8)")
+    parser.add_argument("--seed", type=int, default=0, help="target sampling seed (default 0)")
+    parser.add_argument(
+        "--picture",
+        type=Path,
+        default=Path("demo.png"),
+        help="where to save the rendered picture (default demo.png)",
+    )
+    parser.add_argument("--size", type=int, default=480, help="picture size in pixels")
+    args = parser.parse_args(argv)
+    run(args.targets, args.seed, args.picture, args.size)
+
+
+if __name__ == "__main__":
+    main()
