@@ -1,1 +1,90 @@
-"""Learners that map a correction matrix to a tool transform."""
+"""Learners that map a correction matrix to a tool transform.
+
+Built-in learners, by the names the benchmark uses (:data:`BUILTIN_LEARNERS`):
+
+========================  ==============================================================
+``no-tf``                 :class:`NoTransform`: the untransformed trajectory (paper "No TF")
+``linear``                :class:`TransferByCorrection` with the linear model (Sec. 4.2)
+``rotation``              :class:`TransferByCorrection` with the rotational model (4.3)
+``best-fit``              :class:`TransferByCorrection` choosing by Eq. 26 (Sec. 4.4)
+``rigid-offset``          :class:`RigidOffset`: robust EE-frame offset ``C_b ≈ C_a ∘ X``
+``mean-correction``       :class:`MeanCorrection`: Eq. 4 with the average correction
+``ground-truth``          :class:`GroundTruthTransform`: the true offset - an upper bound,
+                          not learned
+========================  ==============================================================
+
+:func:`load_learner` resolves one of these names or ``"module:Class"`` for a user's learner.
+"""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Callable
+
+from tooltransfer_env.learners import Learner
+
+from .ground_truth import GroundTruthTransform
+from .mean_correction import MeanCorrection
+from .no_transform import NoTransform
+from .rigid_offset import RigidOffset
+from .transfer_by_correction import TransferByCorrection
+
+__all__ = [
+    "BUILTIN_LEARNERS",
+    "GroundTruthTransform",
+    "MeanCorrection",
+    "NoTransform",
+    "RigidOffset",
+    "TransferByCorrection",
+    "load_learner",
+]
+
+
+def _transfer_by_correction(model: str) -> Callable[[], Learner]:
+    def factory() -> Learner:
+        return TransferByCorrection(model=model)
+
+    factory.__doc__ = f"TransferByCorrection(model={model!r})"
+    return factory
+
+
+BUILTIN_LEARNERS: dict[str, Callable[[], Learner]] = {
+    "no-tf": NoTransform,
+    "linear": _transfer_by_correction("linear"),
+    "rotation": _transfer_by_correction("rotation"),
+    "best-fit": _transfer_by_correction("best-fit"),
+    "rigid-offset": RigidOffset,
+    "mean-correction": MeanCorrection,
+    "ground-truth": GroundTruthTransform,
+}
+"""Learner name → factory with no arguments (seed 0 for the paper's RANSAC learners)."""
+
+
+def load_learner(spec: str) -> Learner:
+    """A learner from a built-in name or ``"module:Class"`` (instantiated without arguments).
+
+    Raises:
+        ValueError: unknown name, unimportable module, missing class, or an object without
+            ``fit``; the message lists the built-in names.
+    """
+    valid = f"valid learners: {', '.join(BUILTIN_LEARNERS)}, or 'module:Class'"
+    if spec in BUILTIN_LEARNERS:
+        return BUILTIN_LEARNERS[spec]()
+    module_name, colon, class_name = spec.partition(":")
+    if not colon or not module_name or not class_name:
+        raise ValueError(f"unknown learner {spec!r}; {valid}")
+    try:
+        module = importlib.import_module(module_name)
+    except ImportError as error:
+        raise ValueError(
+            f"cannot import {module_name!r} for learner {spec!r}: {error}; {valid}"
+        ) from error
+    if not hasattr(module, class_name):
+        raise ValueError(f"module {module_name!r} has no {class_name!r}; {valid}")
+    try:
+        learner = getattr(module, class_name)()
+    except TypeError as error:
+        raise ValueError(f"cannot build {spec!r} without arguments: {error}; {valid}") from error
+    if not isinstance(learner, Learner):
+        raise ValueError(f"{spec!r} has no fit(corrections) method, so it is not a learner")
+    return learner

@@ -1,0 +1,43 @@
+"""Which corrections carry information about the tool transform, and whether any does."""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from tooltransfer_env.corrections import CorrectionMatrix
+from tooltransfer_env.learners import PaperTransform
+
+_UNCHANGED = 1e-12  # a difference below this (m, quaternion vector part) is no correction
+
+
+def unchanged(corrections: CorrectionMatrix) -> bool:
+    """Whether every corrected pose equals its original (the teacher changed nothing)."""
+    translations, rotations = PaperTransform.differences(corrections)
+    return bool(
+        np.all(np.abs(translations) < _UNCHANGED) and np.all(np.abs(rotations[:, 1:]) < _UNCHANGED)
+    )
+
+
+def informative_rows(
+    corrections: CorrectionMatrix, use_metadata: bool = True
+) -> tuple[NDArray[np.intp], str]:
+    """Indices of the corrections to learn from, and how they were chosen.
+
+    With ``use_metadata`` the rows are the keyframes labelled constrained (``constraints``
+    not ``"free"``) or, without labels, the ones the teacher changed (``corrected_mask``);
+    keyframes flagged unreachable (their confirmed pose is a compromise) are dropped.
+    Without metadata, or with ``use_metadata=False``, every row is used.
+    """
+    keep = np.ones(len(corrections), dtype=bool)
+    how = ["all keyframes"]
+    if use_metadata and corrections.constraints is not None:
+        keep = np.array([label != "free" for label in corrections.constraints])
+        how = ["constrained keyframes"]
+    elif use_metadata and corrections.corrected_mask is not None:
+        keep = corrections.corrected_mask.copy()
+        how = ["corrected keyframes"]
+    if use_metadata and corrections.reachable is not None:
+        keep &= corrections.reachable
+        how.append("reachable")
+    return np.flatnonzero(keep), ", ".join(how)
