@@ -117,6 +117,8 @@ SECTIONS: list[str] = [
     "tooltransfer_env.benchmarks.perf:physics_rate",
     "tooltransfer_env.benchmarks.perf:ik_solve_time",
     "tooltransfer_env.benchmarks.perf:controller_step_cost",
+    "tooltransfer_env.benchmarks.perf_tools:tool_rows",
+    "tooltransfer_env.benchmarks.perf_learners:learner_fit_time",
 ]
 """The sections run, in order; each ``"module:function"`` returns a list of :class:`Row`."""
 

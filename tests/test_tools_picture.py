@@ -1,0 +1,36 @@
+"""The tool picture renders headless, one labelled panel per tool."""
+
+from __future__ import annotations
+
+import os
+
+import matplotlib.image
+import numpy as np
+import pytest
+
+from tooltransfer_env import tools
+from tooltransfer_env.tools import picture
+
+pytestmark = pytest.mark.skipif(
+    not (os.environ.get("MUJOCO_GL") or os.environ.get("DISPLAY")),
+    reason="rendering needs MUJOCO_GL (e.g. egl) or a display; CI sets MUJOCO_GL=egl",
+)
+
+
+def test_render_tool_draws_the_tool_and_places_every_label_in_the_panel():
+    tool = tools.get("scrub-brush")
+    image, labels = picture.render_tool(tool)
+    width, height = picture.PANEL_SIZE
+    assert image.shape == (height, width, 3)
+    assert np.ptp(image.reshape(-1, 3), axis=0).max() > 100  # not a blank frame
+    assert sorted(label for label, _ in labels) == sorted(
+        [f"{name} ({task})" for task, name in tool.task_tooltips.items()] + ["TCP"]
+    )
+    for _, (column, row) in labels:
+        assert 0 <= column < width and 0 <= row < height
+
+
+def test_picture_writes_a_png_with_a_panel_per_tool(tmp_path):
+    path = picture.picture(tmp_path / "tools.png", ["mug"])
+    image = matplotlib.image.imread(path)
+    assert image.ndim == 3 and image.shape[0] > 200 and image.shape[1] > 400

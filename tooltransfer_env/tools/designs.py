@@ -1,0 +1,344 @@
+"""The five built-in tools as designs: solid parts at real sizes, grasp and tooltip frames.
+
+Frames follow :mod:`tooltransfer_env.tools.frames`.  Each design differs from the others in
+where and how the gripper holds it and where its tooltips sit, so that moving a task from one
+tool to another needs a real transform:
+
+============  ==================  ==========================  =========================
+tool          hammer tooltip      sweep tooltip               hook tooltip
+============  ==================  ==========================  =========================
+paintbrush    handle butt         bristle tip (back face)     bristle side (front face)
+hammer        head face           head side                   claw tip
+spatula       blade face (under)  blade edge (under, front)   blade corner (top side)
+mug           bottom              side wall (near the base)   rim (opposite the handle)
+scrub-brush   end face            bristle face (near the end) back (near the end)
+============  ==================  ==========================  =========================
+
+Sizes follow the real objects: a 25 cm paintbrush with a flat bristle block, a 30 cm claw
+hammer (steel head, hickory handle), a 28 cm nylon turner with a cranked neck, a 10 cm mug
+8 cm across with a loop handle, and a 15 × 6 cm wooden scrub-brush with a bristle pad.  Part
+densities are those of the materials (bristle blocks and pads count their air gaps), which
+gives real masses: 0.053, 0.48, 0.065, 0.32 and 0.16 kg.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+from collections.abc import Callable, Sequence
+
+import numpy as np
+import trimesh
+
+from tooltransfer_env.tools.frames import frame_pose, grasp_pose
+from tooltransfer_env.tools.meshes import Part, difference
+
+# Densities (kg/m³).
+WOOD = 700.0  # beech / hickory handles
+LIGHT_WOOD = 500.0  # a scrub-brush's back
+STEEL = 7850.0
+NYLON = 1150.0
+SHEET_METAL_FERRULE = 2000.0  # thin ferrule sheet around a wooden plug
+CERAMIC = 2000.0  # stoneware
+PACKED_BRISTLES = 700.0  # paintbrush bristles, tightly bound
+BRISTLE_PAD = 350.0  # scrub-brush tufts with air between them
+
+ROUND_SECTIONS = 24
+MUG_SECTIONS = 32
+
+
+@dataclasses.dataclass(frozen=True)
+class ToolDesign:
+    """Everything the generator needs to build one tool's assets."""
+
+    name: str
+    description: str
+    role: str
+    parts: tuple[Part, ...]
+    grasp: np.ndarray
+    tooltips: dict[str, np.ndarray]
+    task_tooltips: dict[str, str]
+    coacd_threshold: float
+    coacd_max_pieces: int
+    rgba: tuple[float, float, float, float]
+
+
+def _box(extents: Sequence[float], centre: Sequence[float], rotation: np.ndarray | None = None):
+    transform = np.eye(4)
+    if rotation is not None:
+        transform[:3, :3] = rotation
+    transform[:3, 3] = centre
+    return trimesh.creation.box(extents=extents, transform=transform)
+
+
+def _rod(radius_x: float, radius_y: float, z0: float, z1: float) -> trimesh.Trimesh:
+    """Elliptic cylinder along +z from ``z0`` to ``z1`` (handles are oval, not round)."""
+    rod = trimesh.creation.cylinder(radius=1.0, height=z1 - z0, sections=ROUND_SECTIONS)
+    rod.apply_scale([radius_x, radius_y, 1.0])
+    rod.apply_translation([0.0, 0.0, 0.5 * (z0 + z1)])
+    return rod
+
+
+def _hull(points: Sequence[Sequence[float]]) -> trimesh.Trimesh:
+    return trimesh.convex.convex_hull(np.asarray(points, dtype=np.float64))
+
+
+def _rectangle(centre: np.ndarray, u: np.ndarray, v: np.ndarray, half_u: float, half_v: float):
+    """Four corners of a rectangle spanned by unit vectors ``u`` and ``v``."""
+    return [centre + su * half_u * u + sv * half_v * v for su in (-1, 1) for sv in (-1, 1)]
+
+
+def _rotation_x(angle: float) -> np.ndarray:
+    c, s = np.cos(angle), np.sin(angle)
+    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+
+
+def paintbrush() -> ToolDesign:
+    """A 25 cm flat paintbrush: oval handle, ferrule, tapered bristle block.
+
+    Tool frame: origin at the handle butt, +z towards the bristles, the bristle block wide
+    along x (2.5 cm) and thin along y (1 cm).  Held mid-handle from the +y side, square to
+    the handle, fingers closing along x.
+    """
+    tip_z, base_z = 0.25, 0.19
+    half_thick_base, half_thick_tip = 0.005, 0.003
+    bristles = _hull(
+        [[sx * 0.0125, sy * half_thick_base, base_z] for sx in (-1, 1) for sy in (-1, 1)]
+        + [[sx * 0.0115, sy * half_thick_tip, tip_z] for sx in (-1, 1) for sy in (-1, 1)]
+    )
+    parts = (
+        Part(_rod(0.0095, 0.0075, 0.0, 0.165), WOOD, "wood"),
+        Part(_box([0.028, 0.013, 0.03], [0.0, 0.0, 0.175]), SHEET_METAL_FERRULE, "ferrule"),
+        Part(bristles, PACKED_BRISTLES, "bristles"),
+    )
+    # Tooltips on the two wide bristle faces, 1 cm above the tip; the faces lean by the taper.
+    tooltip_z = tip_z - 0.01
+    taper = (half_thick_base - half_thick_tip) / (tip_z - base_z)
+    face_y = half_thick_tip + taper * (tip_z - tooltip_z)
+    tooltips = {
+        # On the handle's axis the hand gives no tangent: +x is the bristles' wide axis.
+        "butt": frame_pose([0.0, 0.0, 0.0], [0.0, 0.0, -1.0], [1.0, 0.0, 0.0]),
+        "bristle_side": frame_pose([0.0, face_y, tooltip_z], [0.0, 1.0, taper], [0, 0, 1]),
+        "bristle_tip": frame_pose([0.0, -face_y, tooltip_z], [0.0, -1.0, taper], [0, 0, 1]),
+    }
+    return ToolDesign(
+        name="paintbrush",
+        description="25 cm flat paintbrush (source tool): butt hammers, bristles sweep and hook",
+        role="source",
+        parts=parts,
+        grasp=grasp_pose([0.0, 0.0, 0.09], approach=[0.0, -1.0, 0.0], closing=[1.0, 0.0, 0.0]),
+        tooltips=tooltips,
+        task_tooltips={"hook": "bristle_side", "sweep": "bristle_tip", "hammer": "butt"},
+        coacd_threshold=0.02,
+        coacd_max_pieces=8,
+        rgba=(0.86, 0.56, 0.26, 1.0),
+    )
+
+
+def hammer() -> ToolDesign:
+    """A 30 cm claw hammer: oval hickory handle, steel head with a face and a curved claw.
+
+    Tool frame: origin at the handle butt, +z up the handle, the head along x (face at +x,
+    claw at −x).  Held 7.5 cm from the butt, the approach tilted 32° back along the handle
+    and coming from the head's +y side, fingers closing across the handle's wide axis.
+    """
+    head_z = 0.284
+    head_radius = 0.013
+    claw_radius, claw_sweep = 0.05, np.radians(60.0)
+    claw_start = np.array([-0.013, 0.0, head_z])
+    claw_centre = claw_start - [0.0, 0.0, claw_radius]
+    stations = np.linspace(0.0, claw_sweep, 6)
+    widths = np.linspace(0.022, 0.016, stations.size)
+    thicknesses = np.linspace(0.012, 0.004, stations.size)
+    rings = []
+    for angle, width, thickness in zip(stations, widths, thicknesses, strict=True):
+        centre = claw_centre + claw_radius * np.array([-np.sin(angle), 0.0, np.cos(angle)])
+        radial = np.array([-np.sin(angle), 0.0, np.cos(angle)])
+        rings.append(
+            _rectangle(centre, radial, np.array([0.0, 1.0, 0.0]), thickness / 2, width / 2)
+        )
+    claw = [_hull(a + b) for a, b in itertools.pairwise(rings)]
+    face_side = trimesh.creation.cylinder(
+        radius=0.011, segment=[[0.0, 0.0, head_z], [0.055, 0.0, head_z]], sections=ROUND_SECTIONS
+    )
+    face = trimesh.creation.cylinder(
+        radius=head_radius,
+        segment=[[0.052, 0.0, head_z], [0.062, 0.0, head_z]],
+        sections=ROUND_SECTIONS,
+    )
+    parts = (
+        Part(_box([0.026, 2 * head_radius, 0.03], [0.0, 0.0, head_z]), STEEL, "steel"),
+        Part(face_side, STEEL, "steel"),
+        Part(face, STEEL, "steel"),
+        *(Part(segment, STEEL, "steel") for segment in claw),
+        Part(_rod(0.015, 0.011, 0.0, head_z + 0.01), WOOD, "wood"),
+    )
+    tip_angle = claw_sweep
+    claw_tip = claw_centre + claw_radius * np.array([-np.sin(tip_angle), 0.0, np.cos(tip_angle)])
+    claw_direction = np.array([-np.cos(tip_angle), 0.0, -np.sin(tip_angle)])
+    grasp_point = np.array([0.0, 0.0, 0.075])
+    tooltips = {
+        "face": frame_pose([0.062, 0.0, head_z], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]),
+        "head_side": frame_pose([0.0, -head_radius, head_z], [0.0, -1.0, 0.0], [0, 0, 1]),
+        "claw": frame_pose(claw_tip, claw_direction, claw_tip - grasp_point),
+    }
+    arm = np.array([-0.1, 0.8, -0.5])  # from the TCP back to the wrist, in tool coordinates
+    closing = np.cross([0.0, 0.0, 1.0], arm)
+    return ToolDesign(
+        name="hammer",
+        description="30 cm claw hammer (source tool): face hammers, head side sweeps, claw hooks",
+        role="source",
+        parts=parts,
+        grasp=grasp_pose(grasp_point, approach=-arm, closing=closing),
+        tooltips=tooltips,
+        task_tooltips={"hook": "claw", "sweep": "head_side", "hammer": "face"},
+        coacd_threshold=0.02,
+        coacd_max_pieces=10,
+        rgba=(0.5, 0.52, 0.56, 1.0),
+    )
+
+
+def spatula() -> ToolDesign:
+    """A 28 cm nylon turner: flat handle, neck cranked 20°, 7.5 × 11 cm blade.
+
+    Tool frame: origin at the handle butt, +z along the handle, blade width along x; the
+    neck drops the blade towards −y.  Held 5 cm from the butt from the blade's top side,
+    fingers closing across the handle's width.
+    """
+    crank = np.radians(20.0)
+    along = np.array([0.0, -np.sin(crank), np.cos(crank)])  # down the blade
+    normal = np.array([0.0, -np.cos(crank), -np.sin(crank)])  # out of the top (handle) side
+    rotation = _rotation_x(crank)  # takes +z to ``along`` and +y to ``-normal``
+    neck_start = np.array([0.0, 0.0065, 0.145])  # at the handle's underside edge
+    neck_length, blade_length, blade_width, blade_thickness = 0.04, 0.11, 0.075, 0.003
+    blade_start = neck_start + neck_length * along
+    front = blade_start + blade_length * along
+    # The neck is twice the blade's thickness, flush with the blade's underside.
+    neck_centre = neck_start + 0.5 * neck_length * along + 0.5 * blade_thickness * normal
+    parts = (
+        Part(_box([0.024, 0.013, 0.15], [0.0, 0.0, 0.075]), WOOD, "wood"),
+        Part(_box([0.014, 0.006, neck_length], neck_centre, rotation), NYLON, "nylon"),
+        Part(
+            _box(
+                [blade_width, blade_thickness, blade_length],
+                blade_start + 0.5 * blade_length * along,
+                rotation,
+            ),
+            NYLON,
+            "nylon",
+        ),
+    )
+    half = 0.5 * blade_thickness
+    tooltips = {
+        "blade_face": frame_pose(
+            blade_start + 0.5 * blade_length * along - half * normal, -normal, along
+        ),
+        "blade_edge": frame_pose(front - 0.008 * along - half * normal, -normal, along),
+        "blade_corner": frame_pose(
+            front - 0.008 * along + [0.03, 0.0, 0.0] + half * normal, normal, along
+        ),
+    }
+    tilt = np.radians(15.0)
+    arm = np.cos(tilt) * normal - np.sin(tilt) * along
+    return ToolDesign(
+        name="spatula",
+        description="28 cm nylon turner (source tool): blade face hammers, edge sweeps, "
+        "corner hooks",
+        role="source",
+        parts=parts,
+        grasp=grasp_pose([0.0, 0.0, 0.05], approach=-arm, closing=[-1.0, 0.0, 0.0]),
+        tooltips=tooltips,
+        task_tooltips={"hook": "blade_corner", "sweep": "blade_edge", "hammer": "blade_face"},
+        coacd_threshold=0.02,
+        coacd_max_pieces=8,
+        rgba=(0.78, 0.22, 0.16, 1.0),
+    )
+
+
+def mug() -> ToolDesign:
+    """A ceramic mug, 10 cm tall and 8 cm across, with a loop handle; held by the handle.
+
+    Tool frame: origin at the centre of the bottom, +z up the mug's axis, handle on +x.  The
+    fingers close across the loop (along y) at its upper outer bend, approaching along the
+    loop's radius from above and outside.
+    """
+    radius, inner_radius, height, bottom = 0.04, 0.0345, 0.10, 0.006
+    loop_centre = np.array([0.043, 0.0, 0.055])
+    loop_radius, tube_radius = 0.026, 0.0065
+    outer = trimesh.creation.cylinder(
+        radius=radius, segment=[[0, 0, 0], [0, 0, height]], sections=MUG_SECTIONS
+    )
+    cavity = trimesh.creation.cylinder(
+        radius=inner_radius, segment=[[0, 0, bottom], [0, 0, height + 0.01]], sections=MUG_SECTIONS
+    )
+    loop = trimesh.creation.torus(loop_radius, tube_radius, major_sections=24, minor_sections=12)
+    loop.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, [1.0, 0.0, 0.0]))
+    loop.apply_translation(loop_centre)
+    parts = (
+        Part(difference(outer, [cavity]), CERAMIC, "ceramic"),
+        Part(difference(loop, [cavity]), CERAMIC, "ceramic"),
+    )
+    rim_x = -0.5 * (radius + inner_radius)
+    tooltips = {
+        "bottom": frame_pose([0.0, 0.0, 0.0], [0.0, 0.0, -1.0], [-1.0, 0.0, 0.0]),
+        "side_wall": frame_pose([-radius, 0.0, 0.012], [-1.0, 0.0, 0.0], [0.0, 0.0, -1.0]),
+        "rim": frame_pose([rim_x, 0.0, height], [0.0, 0.0, 1.0], [-1.0, 0.0, 0.0]),
+    }
+    bend = np.radians(45.0)
+    outward = np.array([np.cos(bend), 0.0, np.sin(bend)])
+    return ToolDesign(
+        name="mug",
+        description="10 cm ceramic mug held by its handle (replacement tool): bottom hammers, "
+        "side wall sweeps, rim hooks",
+        role="replacement",
+        parts=parts,
+        grasp=grasp_pose(loop_centre + loop_radius * outward, approach=-outward, closing=[0, 1, 0]),
+        tooltips=tooltips,
+        task_tooltips={"hook": "rim", "sweep": "side_wall", "hammer": "bottom"},
+        coacd_threshold=0.04,
+        coacd_max_pieces=20,
+        rgba=(0.28, 0.46, 0.78, 1.0),
+    )
+
+
+def scrub_brush() -> ToolDesign:
+    """A 15 × 6 cm wooden scrub-brush with a 2 cm bristle pad; held across one end.
+
+    Tool frame: origin at the centre of the back's underside, the body long along x and
+    6 cm wide along y, the back above (+z) and the bristles below.  The fingers close across
+    the width near the +x end, approaching from above that end at 40° to the body.
+    """
+    length, width, back_height = 0.15, 0.06, 0.025
+    back = _box([length, width, back_height], [0.0, 0.0, 0.5 * back_height])
+    pad = _box([0.14, 0.05, 0.02], [0.0, 0.0, -0.01])
+    parts = (Part(back, LIGHT_WOOD, "wood"), Part(pad, BRISTLE_PAD, "bristles"))
+    tooltips = {
+        # On the body's axis the hand gives no tangent: +x points to the bristle side.
+        "end": frame_pose([-length / 2, 0.0, 0.5 * back_height], [-1.0, 0.0, 0.0], [0, 0, -1]),
+        "bristle_face": frame_pose([-0.06, 0.0, -0.02], [0.0, 0.0, -1.0], [-1.0, 0.0, 0.0]),
+        "back": frame_pose([-0.065, 0.0, back_height], [0.0, 0.0, 1.0], [-1.0, 0.0, 0.0]),
+    }
+    tilt = np.radians(40.0)
+    arm = np.array([np.cos(tilt), 0.0, np.sin(tilt)])
+    return ToolDesign(
+        name="scrub-brush",
+        description="15 x 6 cm scrub-brush (replacement tool): end hammers, bristles sweep, "
+        "back hooks",
+        role="replacement",
+        parts=parts,
+        grasp=grasp_pose([0.05, 0.0, 0.5 * back_height], approach=-arm, closing=[0, -1, 0]),
+        tooltips=tooltips,
+        task_tooltips={"hook": "back", "sweep": "bristle_face", "hammer": "end"},
+        coacd_threshold=0.05,
+        coacd_max_pieces=4,
+        rgba=(0.62, 0.42, 0.22, 1.0),
+    )
+
+
+DESIGNS: dict[str, Callable[[], ToolDesign]] = {
+    "paintbrush": paintbrush,
+    "hammer": hammer,
+    "spatula": spatula,
+    "mug": mug,
+    "scrub-brush": scrub_brush,
+}
