@@ -1,1 +1,59 @@
-"""Task scenes (hooking, sweeping, hammering): objects, reset, metric, tooltip waypoints."""
+"""Task scenes (hooking, sweeping, hammering): objects, reset, metric, tooltip waypoints.
+
+Each task is a frozen configuration (:class:`~tooltransfer_env.tasks.base.Task`) whose
+defaults are the nominal scene; ``make(name)`` gives the default configuration of a task, and
+any field can be overridden with :func:`dataclasses.replace`.
+"""
+
+from __future__ import annotations
+
+from tooltransfer_env.tasks.base import (
+    REWARD_TERMS,
+    SUCCESS_THRESHOLD,
+    Layout,
+    Metric,
+    RewardWeights,
+    Task,
+    TaskScene,
+    Waypoint,
+)
+from tooltransfer_env.tasks.hammer import HammerLayout, HammerTask
+from tooltransfer_env.tasks.hook import HookLayout, HookTask
+from tooltransfer_env.tasks.sweep import SweepLayout, SweepTask
+from tooltransfer_env.validation import check_choice
+
+TASK_TYPES: dict[str, type[Task]] = {"hook": HookTask, "sweep": SweepTask, "hammer": HammerTask}
+"""Task name → configuration class, in the order of ``tooltransfer_env.tools.TASKS``."""
+
+
+def names() -> tuple[str, ...]:
+    """Names of the tasks."""
+    return tuple(TASK_TYPES)
+
+
+def make(task: str | Task) -> Task:
+    """The default configuration of the task called ``task`` (a ``Task`` is returned as is)."""
+    if isinstance(task, Task):
+        return task
+    return TASK_TYPES[check_choice("task", task, TASK_TYPES)]()
+
+
+__all__ = [
+    "REWARD_TERMS",
+    "SUCCESS_THRESHOLD",
+    "TASK_TYPES",
+    "HammerLayout",
+    "HammerTask",
+    "HookLayout",
+    "HookTask",
+    "Layout",
+    "Metric",
+    "RewardWeights",
+    "SweepLayout",
+    "SweepTask",
+    "Task",
+    "TaskScene",
+    "Waypoint",
+    "make",
+    "names",
+]

@@ -1,0 +1,146 @@
+"""Demonstrations, their DMP task models, and executing plans: own tool works, others fail."""
+
+import functools
+import time
+
+import mujoco
+import numpy as np
+import pytest
+
+from tooltransfer_env import geometry as geo
+from tooltransfer_env import scene as scenes
+from tooltransfer_env import tasks, tools
+from tooltransfer_env.demos import demonstrate, execute_plan, plan_targets, task_model
+from tooltransfer_env.envs import ToolTransferEnv
+from tooltransfer_env.envs.tracking import TrackingIK
+from tooltransfer_env.robot.kinematics import pose_by_id
+
+TOOLS = tools.SOURCE_TOOLS + tools.REPLACEMENT_TOOLS
+SEEDS = range(5)
+PAPER_KEYFRAMES = {"sweep": range(7, 13), "hook": range(10, 12), "hammer": range(7, 8)}
+
+
+@functools.cache
+def plan_of(task, tool, seed):
+    return task_model(demonstrate(task, tool, seed)).plan()
+
+
+@functools.cache
+def env_of(task, tool):
+    return ToolTransferEnv(task, tool, control_mode="ee_pose")
+
+
+@pytest.mark.parametrize("tool", TOOLS)
+@pytest.mark.parametrize("task", tasks.names())
+def test_keyframes_put_the_task_tooltip_on_the_waypoints_and_are_reachable(task, tool):
+    demo = demonstrate(task, tool, seed=1)
+    assert len(demo.keyframe_times) in PAPER_KEYFRAMES[task]
+    assert demo.constraints[0] == "free" and len(demo.constraints) == len(demo.keyframe_times)
+    assert demo.keyframe_times[0] == 0.0 and np.all(np.diff(demo.keyframe_times) > 0)
+    scene = scenes.scene(tasks.make(task), tool)
+    np.testing.assert_allclose(demo.keyframe_poses[0], scene.home_tcp, atol=1e-12)
+    data = mujoco.MjData(scene.model)
+    ik = TrackingIK(scene.model, scene.arm, iterations=3)
+    plan = plan_of(task, tool, 1)
+    dt = 0.02
+    due = {round(t / dt): k for k, t in enumerate(demo.keyframe_times)}
+    q = scene.arm.home_qpos.copy()
+    for step, target in enumerate(plan_targets(plan, dt, scene.home_tcp, settle=dt)):
+        q = ik.solve(target, q)  # the env's own solver, along the planned path
+        if step not in due:
+            continue
+        data.qpos[scene.arm.qpos] = q
+        mujoco.mj_kinematics(scene.model, data)
+        tcp = pose_by_id(data, "site", scene.arm.tcp_site)
+        distance, angle = geo.pose_distance(tcp, demo.keyframe_poses[due[step]])
+        assert distance < 2e-3 and np.degrees(angle) < 0.5, (due[step], distance, angle)
+        # The tooltip site, read from MuJoCo, is where the demonstration put it.
+        tooltip = pose_by_id(data, "site", scene.tooltip_site)
+        expected = geo.compose(
+            tcp, geo.relative(demo.keyframe_poses[due[step]], demo.tooltip_poses[due[step]])
+        )
+        distance, angle = geo.pose_distance(tooltip, expected)
+        assert distance < 1e-9 and angle < 1e-6
+
+
+@pytest.mark.parametrize("task", tasks.names())
+def test_demonstration_is_made_in_the_episode_its_seed_resets_to(task):
+    env = ToolTransferEnv(task, "hammer")
+    for seed in (0, 3):
+        env.reset(seed=seed)
+        assert demonstrate(task, "hammer", seed).layout == env.layout
+    fixed = demonstrate(task, "hammer", seed=3, randomize=False)
+    assert fixed.layout == tasks.make(task).nominal_layout() and not fixed.randomize
+
+
+def test_task_model_plans_through_the_keyframes():
+    demo = demonstrate("hook", "spatula", seed=2)
+    plan = task_model(demo).plan()
+    distance, angle = geo.pose_distance(plan.keyframe_poses(), demo.keyframe_poses)
+    assert distance.max() < 1e-3 and np.degrees(angle).max() < 0.5
+    assert plan.constraints == demo.constraints
+
+
+def test_plan_targets_add_an_approach_only_when_the_plan_starts_elsewhere():
+    plan = plan_of("hammer", "mug", 0)
+    dt = 0.02
+    from_start = plan_targets(plan, dt, plan.poses[0], settle=0.0)
+    assert len(from_start) == len(np.arange(0.0, plan.duration, dt))
+    moved = plan.poses[0] + np.array([0.05, 0, 0, 0, 0, 0, 0])
+    approached = plan_targets(plan, dt, moved, settle=0.0)
+    assert len(approached) == len(from_start) + 50  # 1 s approach at 50 Hz
+    np.testing.assert_allclose(approached[49], plan.poses[0], atol=1e-12)
+
+
+def test_execute_plan_needs_an_ee_pose_env():
+    with pytest.raises(ValueError, match="ee_pose"):
+        execute_plan(
+            ToolTransferEnv("hook", "mug", control_mode="joint"), plan_of("hook", "mug", 0)
+        )
+
+
+@pytest.mark.slow
+def test_each_tools_own_demonstration_repeats_the_task():
+    """Paper Sec. 5.1: demonstrations were re-recorded until the DMP repeated the task."""
+    table, seconds = {}, []
+    for task in tasks.names():
+        for tool in TOOLS:
+            scores = []
+            for seed in SEEDS:
+                start = time.perf_counter()
+                scores.append(
+                    execute_plan(env_of(task, tool), plan_of(task, tool, seed), seed)["performance"]
+                )
+                seconds.append(time.perf_counter() - start)
+            table[task, tool] = np.mean(scores)
+    print("\nown-tool DMP plan, mean normalized performance over seeds 0-4")
+    print(f"{'':8s}" + "".join(f"{tool:>13s}" for tool in TOOLS))
+    for task in tasks.names():
+        print(f"{task:8s}" + "".join(f"{table[task, tool]:13.2f}" for tool in TOOLS))
+    print(f"execution time: median {np.median(seconds):.2f} s, max {np.max(seconds):.2f} s")
+    assert min(table.values()) >= 0.9, table
+    assert np.median(seconds) < 2.0
+
+
+@pytest.mark.slow
+def test_source_plans_executed_unchanged_with_a_replacement_tool_mostly_fail():
+    """Paper Fig. 7/8: untransformed trajectories averaged 0.12-0.13."""
+    table = {}
+    for task in tasks.names():
+        for source in tools.SOURCE_TOOLS:
+            for replacement in tools.REPLACEMENT_TOOLS:
+                env = env_of(task, replacement)
+                scores = [
+                    execute_plan(env, plan_of(task, source, s), s)["performance"] for s in SEEDS
+                ]
+                table[task, source, replacement] = np.mean(scores)
+    print("\nsource plan executed unchanged with the replacement tool (mean over seeds 0-4)")
+    print(f"{'':8s}{'':12s}" + "".join(f"{r:>13s}" for r in tools.REPLACEMENT_TOOLS))
+    for task in tasks.names():
+        for source in tools.SOURCE_TOOLS:
+            row = "".join(f"{table[task, source, r]:13.2f}" for r in tools.REPLACEMENT_TOOLS)
+            print(f"{task:8s}{source:12s}{row}")
+    values = np.array(list(table.values()))
+    print(f"mean {values.mean():.3f}")
+    assert values.mean() < 0.3
+    assert np.mean(values >= 0.85) < 0.25

@@ -1,0 +1,217 @@
+"""The task contract: a frozen configuration that builds, resets, scores and guides one task.
+
+A task is split in two, so that the configuration can be a cache key and the per-model part can
+resolve ids once:
+
+* :class:`Task` - a frozen dataclass of numbers (object sizes, reset ranges, reward weights). It
+  adds its objects to an ``MjSpec`` (:meth:`Task.build`), draws a seeded :class:`Layout`
+  (:meth:`Task.sample_layout`; zero ranges give the paper's fixed reset), and lists the
+  **tooltip waypoints** of a demonstration for that layout (:meth:`Task.tooltip_waypoints`).
+* :class:`TaskScene` - the task bound to one compiled model (:meth:`Task.bind`): writes a layout
+  into an ``MjData``, reads the metric, the object observation and the dense reward terms with a
+  few array operations (no contact scans, no Python loops over bodies).
+
+Waypoints are world poses of the *task tooltip* (the frame named by
+``tool.task_tooltips[task]``), so they are the same for every tool; the demonstrator maps them to
+end-effector keyframes with ``EE = tooltip_world ∘ tooltip_in_tcp(task)⁻¹``.
+"""
+
+from __future__ import annotations
+
+import abc
+import dataclasses
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import ClassVar
+
+import mujoco
+import numpy as np
+
+from tooltransfer_env import geometry as geo
+from tooltransfer_env.geometry import Array
+from tooltransfer_env.plan import CONSTRAINTS
+from tooltransfer_env.validation import check_choice
+
+SUCCESS_THRESHOLD = 0.85
+"""Normalized performance at or above which an episode counts as a success (paper Fig. 8)."""
+
+REWARD_TERMS = ("performance", "reach", "success")
+"""Names of the dense reward terms; each is reported in ``info`` as ``reward_<name>``."""
+
+
+@dataclass(frozen=True, eq=False)
+class Waypoint:
+    """One tooltip pose of a demonstration.
+
+    Attributes:
+        pose: World pose ``[x, y, z, qw, qx, qy, qz]`` of the task tooltip.
+        duration: Time (s) to move there from the previous waypoint (or from the start pose).
+        constraint: What this keyframe constrains (:data:`tooltransfer_env.plan.CONSTRAINTS`).
+    """
+
+    pose: Array
+    duration: float
+    constraint: str
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "pose", geo.as_pose(self.pose, "waypoint pose"))
+        if not (np.isfinite(self.duration) and self.duration > 0):
+            raise ValueError(f"waypoint duration must be positive; got {self.duration}")
+        check_choice("constraint", self.constraint, CONSTRAINTS)
+
+
+@dataclass(frozen=True)
+class Metric:
+    """A task's score of one world state.
+
+    Attributes:
+        score: Raw metric in the paper's unit (pom-poms swept, cm to target, mm pressed).
+        performance: Normalized to ``[0, 1]``: 0 is the initial state, 1 the best possible.
+        extras: Further task-specific figures (e.g. the hammer's binary ``pressed``).
+    """
+
+    score: float
+    performance: float
+    extras: Mapping[str, float] = dataclasses.field(default_factory=dict)
+
+    @property
+    def success(self) -> bool:
+        """Whether the performance reaches :data:`SUCCESS_THRESHOLD`."""
+        return self.performance >= SUCCESS_THRESHOLD
+
+
+@dataclass(frozen=True)
+class RewardWeights:
+    """Weights of the dense reward ``performance·p − reach·d + success·[p ≥ 0.85]``.
+
+    ``p`` is the normalized performance of the current state and ``d`` the distance (m) from the
+    task tooltip to the point the task wants it at (:meth:`TaskScene.focus`).
+    """
+
+    performance: float = 1.0
+    """Weight of the normalized performance (0..1)."""
+    reach: float = 0.5
+    """Weight of the tooltip's distance (m) to the task's focus point."""
+    success: float = 0.5
+    """Bonus while the episode counts as a success."""
+
+
+class Layout(abc.ABC):  # noqa: B024 - a marker base: each task's layout is a frozen dataclass
+    """Where a task's objects are placed in one episode (drawn by :meth:`Task.sample_layout`)."""
+
+
+_RESET_RANGE = "reset_range"
+
+
+def reset_range(default: float) -> float:
+    """A dataclass field holding a reset half-range (``Task.fixed`` sets it to zero)."""
+    return dataclasses.field(default=default, metadata={_RESET_RANGE: True})
+
+
+def uniform(rng: np.random.Generator, half_range: float, size: int | None = None) -> Array:
+    """Uniform draw in ``[-half_range, half_range]`` (zero without using the generator)."""
+    if half_range == 0:
+        return np.zeros(() if size is None else size)
+    return rng.uniform(-half_range, half_range, size=size)
+
+
+class Task(abc.ABC):
+    """A task's configuration (subclasses are frozen dataclasses of numbers).
+
+    Subclasses set :attr:`name` (one of :data:`tooltransfer_env.tools.TASKS`), :attr:`score_unit`
+    and :attr:`default_episode_steps`, declare their reset half-ranges with :func:`reset_range`,
+    and implement the abstract methods.
+    """
+
+    name: ClassVar[str]
+    """Task name, one of ``("hook", "sweep", "hammer")``."""
+    score_unit: ClassVar[str]
+    """Unit of :attr:`Metric.score`."""
+    default_episode_steps: ClassVar[int]
+    """Registered episode length in env steps at the default frame skip (50 Hz)."""
+    reward: RewardWeights
+
+    @abc.abstractmethod
+    def build(self, spec: mujoco.MjSpec) -> None:
+        """Add the task's bodies, joints, geoms and sites to ``spec`` (names start ``<name>/``)."""
+
+    @abc.abstractmethod
+    def bind(self, model: mujoco.MjModel) -> TaskScene:
+        """Resolve the task's ids in a model compiled from a spec this task built into."""
+
+    @abc.abstractmethod
+    def nominal_layout(self) -> Layout:
+        """The paper's fixed object placement."""
+
+    @abc.abstractmethod
+    def sample_layout(self, rng: np.random.Generator) -> Layout:
+        """A seeded placement within the configured ranges (nominal when they are zero)."""
+
+    @abc.abstractmethod
+    def tooltip_waypoints(self, layout: Layout) -> tuple[Waypoint, ...]:
+        """Tooltip waypoints of a demonstration in ``layout`` (6-11, one keyframe each)."""
+
+    def fixed(self) -> Task:
+        """The same task with every reset range zero (the paper's fixed reset)."""
+        ranges = [f.name for f in dataclasses.fields(self) if f.metadata.get(_RESET_RANGE)]
+        return dataclasses.replace(self, **dict.fromkeys(ranges, 0.0))
+
+    def prefixed(self, local: str) -> str:
+        """Model-wide name of a task element, e.g. ``"box"`` → ``"hook/box"``."""
+        return f"{self.name}/{local}"
+
+
+class TaskScene(abc.ABC):
+    """A task bound to one compiled model: ids resolved once, per-step reads are array ops.
+
+    Args:
+        task: The task configuration.
+        model: A model compiled from a spec ``task.build`` added its objects to.
+    """
+
+    observation_labels: tuple[str, ...]
+    """One label per element of :meth:`observation` (documents the observation table)."""
+
+    def __init__(self, task: Task, model: mujoco.MjModel) -> None:
+        self.task = task
+        self.model = model
+
+    def id(self, kind: mujoco.mjtObj, local: str) -> int:
+        """Id of the task element ``local`` of ``kind``; a missing one names the model's others."""
+        name = self.task.prefixed(local)
+        index = mujoco.mj_name2id(self.model, kind, name)
+        if index < 0:
+            raise ValueError(
+                f"the model has no {kind.name} {name!r}; was it built with {type(self.task)}?"
+            )
+        return index
+
+    @abc.abstractmethod
+    def apply(self, data: mujoco.MjData, layout: Layout) -> None:
+        """Write ``layout`` into ``data`` (qpos, qvel, mocap poses of the task objects)."""
+
+    @abc.abstractmethod
+    def metric(self, data: mujoco.MjData, layout: Layout) -> Metric:
+        """Score the current state of ``data`` for an episode that started from ``layout``."""
+
+    @abc.abstractmethod
+    def focus(self, data: mujoco.MjData, layout: Layout) -> Array:
+        """World point (3,) the task tooltip should go to now (for the reach reward)."""
+
+    @abc.abstractmethod
+    def observation(self, data: mujoco.MjData) -> Array:
+        """The task objects' state, labelled by :attr:`observation_labels`."""
+
+    def reward_terms(
+        self, data: mujoco.MjData, layout: Layout, tooltip: Array, metric: Metric
+    ) -> dict[str, float]:
+        """Weighted dense reward terms by name (:data:`REWARD_TERMS`); they sum to the reward."""
+        weights = self.task.reward
+        offset = tooltip - self.focus(data, layout)
+        distance = math.sqrt(offset @ offset)
+        return {
+            "performance": weights.performance * metric.performance,
+            "reach": -weights.reach * distance,
+            "success": weights.success * float(metric.success),
+        }
