@@ -30,6 +30,14 @@ def test_free_keyframes_are_confirmed_unchanged():
     assert not answer.corrected
 
 
+def test_perfect_teacher_also_corrects_transit_keyframes():
+    teacher = GeometricTeacher(OFFSET, "perfect", np.random.default_rng(0))
+    answer = teacher.correct(ATTEMPTED, "free")
+    assert answer.corrected
+    position, angle = geo.pose_distance(answer.pose, teacher.ideal(ATTEMPTED))
+    assert position < 1e-12 and angle < 1e-7
+
+
 def test_noise_statistics_match_settings():
     settings = TeacherSettings(position_sigma=0.004, rotation_sigma=np.radians(2.0))
     teacher = GeometricTeacher(OFFSET, settings, np.random.default_rng(1))

@@ -13,6 +13,15 @@ carry explicit, seeded imperfections:
 * with probability ``outlier_probability`` a correction is an outlier: the ideal pose is
   displaced by a uniformly random offset of up to ``outlier_position`` (m, per axis) and
   ``outlier_rotation`` (rad, about a random axis) - a teacher who grabbed the arm wrongly.
+
+Transit keyframes: the ``paper`` and ``sloppy`` teachers confirm free-transit keyframes
+unchanged, like the paper's teacher (its Fig. 4 shows them grey, near the origin), so the
+learners must reject them as outliers.  The ``perfect`` teacher corrects them too
+(``correct_transit``): a source tool's transit pose can hold the replacement tool turned by
+up to 180°, and a task model replayed through such a pose and then the corrected work poses
+has to flip the wrist between them, which knocks objects over or leaves the DMP's
+quaternion forcing term at its singularity.  Corrected transit poses make the perfect
+teacher's keyframes a task model that works (18/18 within-task cells score 1.0).
 """
 
 from __future__ import annotations
@@ -41,21 +50,29 @@ class TeacherSettings:
     """Largest per-axis position displacement of an outlier (m)."""
     outlier_rotation: float = np.radians(40.0)
     """Largest rotation of an outlier (rad)."""
+    correct_transit: bool = False
+    """Also correct free-transit keyframes (False: confirm them unchanged, as in the paper)."""
 
     def __post_init__(self) -> None:
         for name, value in asdict(self).items():
+            if isinstance(value, bool):
+                continue
             if not np.isfinite(value) or value < 0:
                 raise ValueError(f"teacher setting {name} must be finite and >= 0; got {value}")
         if self.outlier_probability > 1:
             raise ValueError(f"outlier_probability must be <= 1; got {self.outlier_probability}")
 
-    def to_dict(self) -> dict[str, float]:
-        """Plain-float dictionary (JSON-serializable) of the settings."""
-        return {name: float(value) for name, value in asdict(self).items()}
+    def to_dict(self) -> dict[str, float | bool]:
+        """Plain dictionary (JSON-serializable) of the settings."""
+        return {
+            name: value if isinstance(value, bool) else float(value)
+            for name, value in asdict(self).items()
+        }
 
 
 TEACHER_PROFILES: dict[str, TeacherSettings] = {
-    "perfect": TeacherSettings(),
+    # Leaves nothing wrong: exact corrections at every keyframe, transit ones included.
+    "perfect": TeacherSettings(correct_transit=True),
     # A careful person guiding the arm by hand: a few millimetres and degrees.
     "paper": TeacherSettings(position_sigma=0.003, rotation_sigma=np.radians(1.5)),
     # A hurried teacher: more noise and one correction in ten grabbed wrongly.
@@ -112,7 +129,7 @@ class GeometricTeacher:
     def correct(self, attempted: ArrayLike, constraint: str) -> Correction:
         """The teacher's answer for a keyframe with the given constraint label."""
         attempted = geo.as_pose(attempted, "attempted pose")
-        if constraint == "free":
+        if constraint == "free" and not self.settings.correct_transit:
             return Correction(attempted, corrected=False, outlier=False)
         pose = self.ideal(attempted)
         outlier = bool(self.rng.random() < self.settings.outlier_probability)

@@ -1,0 +1,99 @@
+"""The correction oracle: competent perfect teacher, determinism, pictures, bad input."""
+
+import numpy as np
+import pytest
+
+from tooltransfer_env import geometry as geo
+from tooltransfer_env import tools
+from tooltransfer_env.correction_plot import correction_field, plot_corrections
+from tooltransfer_env.corrections import CorrectionMatrix
+from tooltransfer_env.demos import demonstrate, execute_plan, task_model
+from tooltransfer_env.envs.tool_transfer import ToolTransferEnv
+from tooltransfer_env.oracle import CorrectionOracle
+from tooltransfer_env.plan import Plan
+from tooltransfer_env.skills.dmp import TaskModel
+from tooltransfer_env.teachers import TeacherSettings
+
+
+def source_plan(task: str, source: str, seed: int = 0) -> Plan:
+    return task_model(demonstrate(task, source, seed)).plan()
+
+
+def oracle_for(
+    task: str, replacement: str, source: str, teacher: str | TeacherSettings
+) -> CorrectionOracle:
+    env = ToolTransferEnv(task=task, tool=replacement, control_mode="ee_pose")
+    return CorrectionOracle(env, source, teacher)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("task", tools.TASKS)
+@pytest.mark.parametrize("source", tools.SOURCE_TOOLS)
+@pytest.mark.parametrize("replacement", tools.REPLACEMENT_TOOLS)
+def test_perfect_teacher_is_competent(task, source, replacement):
+    oracle = oracle_for(task, replacement, source, "perfect")
+    matrix = oracle.collect(source_plan(task, source), seed=0)
+    corrected_plan = TaskModel(matrix.corrected, matrix.keyframe_times, matrix.constraints).plan()
+    result = execute_plan(oracle.env, corrected_plan, seed=0)
+    assert result["performance"] >= 0.85, result
+
+
+def test_matrix_records_attempted_plan_poses_and_confirmed_corrections():
+    oracle = oracle_for("sweep", "mug", "paintbrush", TeacherSettings())  # exact, transit kept
+    plan = source_plan("sweep", "paintbrush")
+    matrix = oracle.collect(plan, seed=0)
+    assert len(matrix) == len(plan.keyframe_times)
+    np.testing.assert_allclose(matrix.original, plan.keyframe_poses(), atol=1e-12)
+    assert matrix.constraints == plan.constraints
+    mask = matrix.corrected_mask
+    assert mask.any() and not mask.all()
+    np.testing.assert_array_equal(mask, [c != "free" for c in plan.constraints])
+    ideal = geo.compose(matrix.original[mask], oracle.true_offset)
+    position, angle = geo.pose_distance(matrix.corrected[mask], ideal)
+    assert position.max() < 1e-9 and angle.max() < 1e-6  # the perfect teacher's pose
+    np.testing.assert_array_equal(matrix.corrected[~mask], matrix.original[~mask])
+    assert max(matrix.teacher["tracking_error_m"]) < 5e-3  # the arm really went there
+    assert matrix.replacement_tool == "mug" and matrix.source_tool == "paintbrush"
+
+
+def test_same_seed_gives_identical_matrix_and_save_load_is_bit_exact(tmp_path):
+    plan = source_plan("hammer", "hammer")
+    first = oracle_for("hammer", "scrub-brush", "hammer", "sloppy").collect(plan, seed=3)
+    second = oracle_for("hammer", "scrub-brush", "hammer", "sloppy").collect(plan, seed=3)
+    assert first == second
+    other = oracle_for("hammer", "scrub-brush", "hammer", "sloppy").collect(plan, seed=4)
+    assert not np.array_equal(first.corrected, other.corrected)
+    path = first.save(tmp_path / "corrections.npz")
+    assert CorrectionMatrix.load(path) == first
+
+
+def test_correction_field_plot(tmp_path):
+    matrix = oracle_for("hook", "mug", "spatula", "paper").collect(
+        source_plan("hook", "spatula"), 0
+    )
+    origins, vectors = correction_field(matrix)
+    assert origins.shape == vectors.shape == (len(matrix), 2)
+    free = np.array([c == "free" for c in matrix.constraints])
+    assert np.abs(origins[free]).max() < np.abs(origins[~free]).max()
+    path = plot_corrections(matrix, tmp_path / "field.png")
+    import matplotlib.image
+
+    assert matplotlib.image.imread(path).shape[0] > 100
+
+
+def test_bad_input_gives_clear_errors():
+    oracle = oracle_for("sweep", "mug", "paintbrush", "perfect")
+    plan = source_plan("sweep", "paintbrush")
+    with pytest.raises(ValueError, match="NaN"):
+        oracle.collect(Plan(plan.times, np.full_like(plan.poses, np.nan), plan.keyframe_times))
+    with pytest.raises(ValueError, match="at least one keyframe"):
+        oracle.collect(Plan(plan.times, plan.poses, np.zeros(0)))
+    with pytest.raises(ValueError, match="Plan"):
+        oracle.collect(plan.poses)
+    env = ToolTransferEnv(task="sweep", tool="mug", control_mode="ee_pose")
+    with pytest.raises(ValueError, match="valid tools"):
+        CorrectionOracle(env, "spoon")
+    with pytest.raises(ValueError, match="valid teacher profiles"):
+        CorrectionOracle(env, "paintbrush", "lazy")
+    with pytest.raises(ValueError, match="ee_pose"):
+        CorrectionOracle(ToolTransferEnv(task="sweep", tool="mug"), "paintbrush")

@@ -1,0 +1,163 @@
+"""The correction oracle: collects a correction matrix from a simulated teacher (Sec. 5.2).
+
+:class:`CorrectionOracle` wraps a ``ToolTransferEnv`` whose arm holds the *replacement*
+tool.  ``collect(plan)`` executes a plan made for the *source* tool and pauses at each
+keyframe time.  At a pause the teacher returns the pose that works for the new tool (or
+confirms the current one); the arm is moved there physically through the controller, the
+pair (pose the arm *attempted*, pose *confirmed*) is recorded, and execution resumes along
+the *original* plan - blending from the corrected pose back onto it, so corrections are not
+propagated.  The result is a :class:`~tooltransfer_env.corrections.CorrectionMatrix`.
+
+The attempted pose is the plan's pose at the keyframe time (recorded even when the new
+tool cannot reach it).  The confirmed pose is the pose the teacher moved the arm to - the
+attempted pose itself when the teacher confirms without correcting.  It is the teacher's
+pose rather than the measured one because at contact keyframes (pressing a peg) the object
+pushes back: a person holding the arm there records where they put it, while the stiff
+replay must be commanded to that pose to exert the same push.  A teacher pose the arm
+cannot reach is replaced by the nearest reachable one (the inverse kinematics' best joint
+values) and flagged in ``reachable``; ``tracking_error`` in the metadata gives how far the
+measured ``tcp`` was from each confirmed pose.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from tooltransfer_env import geometry as geo
+from tooltransfer_env.corrections import CorrectionMatrix
+from tooltransfer_env.envs.tool_transfer import ToolTransferEnv
+from tooltransfer_env.geometry import Array
+from tooltransfer_env.plan import Plan
+from tooltransfer_env.robot.ik import InverseKinematics
+from tooltransfer_env.robot.kinematics import ForwardKinematics
+from tooltransfer_env.robot.trajectory import min_jerk
+from tooltransfer_env.teachers import GeometricTeacher, TeacherSettings, teacher_settings
+from tooltransfer_env.tools import get as get_tool
+from tooltransfer_env.tools.ground_truth import true_transform
+
+APPROACH_TIME = 1.0
+"""Time (s) to move from ``home`` to the plan's first pose."""
+CORRECTION_TIME = 1.0
+"""Time (s) the teacher takes to move the arm to a corrected pose."""
+HOLD_TIME = 0.3
+"""Time (s) the corrected pose is held before it is confirmed (the arm settles)."""
+BLEND_TIME = 1.0
+"""Longest time (s) over which execution blends from a corrected pose back onto the plan."""
+TEACHER_STREAM = 0x7EAC
+"""Mixed into the seed of the teacher's generator, so its draws are independent of reset's."""
+
+
+def blend(start: Array, end: Array, fraction: float) -> Array:
+    """Pose between ``start`` and ``end``: min-jerk position, slerp orientation."""
+    s = float(min_jerk(fraction))
+    position = start[:3] + s * (end[:3] - start[:3])
+    return np.concatenate([position, geo.slerp(start[3:], end[3:], s)])
+
+
+class CorrectionOracle(gym.Wrapper):
+    """Executes a source tool's plan with the replacement tool and records corrections.
+
+    Args:
+        env: a ``ToolTransferEnv`` (possibly wrapped) with ``control_mode="ee_pose"``; the
+            tool it holds is the replacement tool.
+        source_tool: name of the tool the plan was made for (a registered tool).
+        teacher: a profile name (``perfect``, ``paper``, ``sloppy``) or ``TeacherSettings``.
+    """
+
+    def __init__(
+        self, env: gym.Env, source_tool: str, teacher: str | TeacherSettings = "paper"
+    ) -> None:
+        super().__init__(env)
+        base = env.unwrapped
+        if not isinstance(base, ToolTransferEnv) or base.control_mode != "ee_pose":
+            raise ValueError("CorrectionOracle needs a ToolTransferEnv with control_mode='ee_pose'")
+        self.source_tool = get_tool(source_tool).name
+        self.settings = teacher_settings(teacher)
+        self.true_offset = true_transform(base.task.name, self.source_tool, base.scene.tool.name)
+        self._ik = InverseKinematics(base.model)
+        self._fk = ForwardKinematics(base.model)
+
+    @property
+    def _base(self) -> ToolTransferEnv:
+        return self.env.unwrapped
+
+    def collect(self, plan: Plan, seed: int | None = None) -> CorrectionMatrix:
+        """Run ``plan`` from ``reset(seed=seed)``, pausing at its keyframes; return the matrix."""
+        if not isinstance(plan, Plan):
+            raise ValueError(f"collect needs a tooltransfer_env.plan.Plan; got {type(plan)}")
+        base = self._base
+        teacher_seed = None if seed is None else (seed, TEACHER_STREAM)
+        teacher = GeometricTeacher(
+            self.true_offset, self.settings, np.random.default_rng(teacher_seed)
+        )
+        self.env.reset(seed=seed)
+        self._move(base.tcp_pose(), plan.poses[0], APPROACH_TIME)
+        rows: dict[str, list[Any]] = {
+            k: [] for k in ("original", "corrected", "mask", "reach", "tracking")
+        }
+        plan_time, resume_from = 0.0, None
+        for keyframe_time, constraint in zip(plan.keyframe_times, plan.constraints, strict=True):
+            self._follow(plan, plan_time, keyframe_time, resume_from)
+            plan_time = float(keyframe_time)
+            attempted = plan.pose_at(plan_time)
+            answer = teacher.correct(attempted, constraint)
+            confirmed, reachable, resume_from = attempted, True, None
+            if answer.corrected:
+                confirmed, reachable = self._reachable(answer.pose)
+                self._move(base.tcp_pose(), confirmed, CORRECTION_TIME)
+                self._hold(confirmed, HOLD_TIME)
+                resume_from = confirmed
+            rows["original"].append(attempted)
+            rows["corrected"].append(confirmed)
+            rows["mask"].append(answer.corrected)
+            rows["reach"].append(reachable)
+            rows["tracking"].append(geo.position_distance(base.tcp_pose(), confirmed))
+        return CorrectionMatrix(
+            np.array(rows["original"]),
+            np.array(rows["corrected"]),
+            task=base.task.name,
+            source_tool=self.source_tool,
+            replacement_tool=base.scene.tool.name,
+            keyframe_times=plan.keyframe_times,
+            corrected_mask=np.array(rows["mask"], dtype=bool),
+            constraints=plan.constraints,
+            reachable=np.array(rows["reach"], dtype=bool),
+            teacher={
+                "kind": "geometric",
+                **self.settings.to_dict(),
+                "tracking_error_m": [float(e) for e in rows["tracking"]],
+            },
+            seed=seed,
+        )
+
+    def _follow(self, plan: Plan, start: float, end: float, resume_from: Array | None) -> None:
+        """Step along the plan from time ``start`` to ``end`` (blending from ``resume_from``)."""
+        dt = self._base.dt
+        blend_time = min(BLEND_TIME, max(end - start, dt))
+        t = start
+        while t < end - 1e-9:
+            t = min(t + dt, end)
+            target = plan.pose_at(t)
+            if resume_from is not None:
+                target = blend(resume_from, target, (t - start) / blend_time)
+            self.env.step(target)
+
+    def _move(self, start: Array, end: Array, duration: float) -> None:
+        """Min-jerk move of the TCP target from ``start`` to ``end`` over ``duration``."""
+        steps = max(1, round(duration / self._base.dt))
+        for i in range(1, steps + 1):
+            self.env.step(blend(start, end, i / steps))
+
+    def _hold(self, pose: Array, duration: float) -> None:
+        for _ in range(max(1, round(duration / self._base.dt))):
+            self.env.step(pose)
+
+    def _reachable(self, target: Array) -> tuple[Array, bool]:
+        """``target`` if the arm can reach it, else the nearest reachable pose (flagged)."""
+        result = self._ik.solve(target, q_init=self._base.data.qpos[self._base.scene.arm.qpos])
+        if result.success:
+            return target, True
+        return self._fk.pose(result.q), False
