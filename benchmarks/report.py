@@ -1,0 +1,249 @@
+"""Tables and plots of a benchmark run, beside the paper's numbers (Figs. 7-10).
+
+Reads the records of ``cells.jsonl`` and writes ``report.md``, ``report.csv`` and PNG plots
+into the results directory.  A failed cell (its learner raised) counts as performance 0 and
+is listed in the report.
+"""
+
+from __future__ import annotations
+
+import csv
+from collections import defaultdict
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+THRESHOLDS = (0.95, 0.85, 0.75, 0.65, 0.55, 0.45)
+"""Performance thresholds of the paper's Fig. 8 (fraction of maximum performance)."""
+
+PAPER_LEARNERS = {
+    "no-tf": "No TF",
+    "linear": "Linear",
+    "rotation": "Rotation",
+    "best-fit": "Best-fit",
+}
+"""Our learner names for the paper's columns."""
+PAPER_TOOLS = {"scrub-brush": "Brush", "mug": "Mug"}
+"""Our replacement tool names for the paper's rows."""
+
+PAPER_MEANS: dict[str, dict[str, dict[str, float]]] = {
+    "within": {  # Fig. 10a
+        "scrub-brush": {"no-tf": 0.124, "linear": 0.648, "rotation": 0.850, "best-fit": 0.863},
+        "mug": {"no-tf": 0.129, "linear": 0.738, "rotation": 0.489, "best-fit": 0.765},
+    },
+    "across": {  # Fig. 10b
+        "scrub-brush": {"no-tf": 0.124, "linear": 0.085, "rotation": 0.184, "best-fit": 0.203},
+        "mug": {"no-tf": 0.129, "linear": 0.128, "rotation": 0.080, "best-fit": 0.121},
+    },
+    "similar": {  # Fig. 10c
+        "scrub-brush": {"no-tf": 0.024, "linear": 0.053, "rotation": 0.268, "best-fit": 0.302},
+        "mug": {"no-tf": 0.097, "linear": 0.162, "rotation": 0.101, "best-fit": 0.162},
+    },
+}
+"""Mean within-task, across-task and tooltip-similar across-task performance (Fig. 10)."""
+
+PAPER_THRESHOLD_SHARES = {  # Fig. 8, within-task
+    "best-fit": (0.61, 0.72, 0.72, 0.72, 0.83, 0.89),
+    "no-tf": (0.11, 0.11, 0.11, 0.11, 0.11, 0.11),
+}
+"""Share of within-task executions reaching each of :data:`THRESHOLDS` (Fig. 8)."""
+
+SUBSETS = {
+    "within": ("Fig. 10a: within-task", lambda r: r["within"]),
+    "across": ("Fig. 10b: across-task", lambda r: not r["within"]),
+    "similar": (
+        "Fig. 10c: across-task, tooltip-similar subset",
+        lambda r: not r["within"] and bool(r.get("tooltip_similar")),
+    ),
+}
+"""Report subsets: title and record filter."""
+
+
+def performance(record: dict[str, Any]) -> float:
+    """A record's normalized performance; a failed cell counts as 0."""
+    return float(record["performance"]) if record.get("status") == "ok" else 0.0
+
+
+def _ordered(values: Sequence[str], preferred: Sequence[str]) -> list[str]:
+    return [v for v in preferred if v in values] + sorted(set(values) - set(preferred))
+
+
+def mean_table(records: list[dict[str, Any]], subset: str) -> dict[str, dict[str, tuple]]:
+    """``{replacement: {learner: (mean, n)}}`` over the records of a subset."""
+    keep = SUBSETS[subset][1]
+    groups: dict[tuple[str, str], list[float]] = defaultdict(list)
+    for record in records:
+        if keep(record):
+            groups[(record["replacement_tool"], record["learner"])].append(performance(record))
+    table: dict[str, dict[str, tuple]] = defaultdict(dict)
+    for (tool, learner), values in groups.items():
+        table[tool][learner] = (float(np.mean(values)), len(values))
+    return table
+
+
+def threshold_shares(records: list[dict[str, Any]]) -> dict[str, list[float]]:
+    """Per learner, the share of within-task cells at or above each threshold (Fig. 8)."""
+    by_learner: dict[str, list[float]] = defaultdict(list)
+    for record in records:
+        if record["within"]:
+            by_learner[record["learner"]].append(performance(record))
+    return {
+        learner: [float(np.mean(np.asarray(v) >= t - 1e-9)) for t in THRESHOLDS]
+        for learner, v in by_learner.items()
+    }
+
+
+def _fmt(value: float | None) -> str:
+    return "–" if value is None else f"{value:.3f}"
+
+
+def markdown_report(records: list[dict[str, Any]], title: str = "Benchmark report") -> str:
+    """The report as Markdown: Fig. 10 a/b/c mean tables and the Fig. 8 threshold table."""
+    learners = _ordered({r["learner"] for r in records}, [*PAPER_LEARNERS, "rigid-offset"])
+    tools = _ordered({r["replacement_tool"] for r in records}, list(PAPER_TOOLS))
+    lines = [f"# {title}", "", "Each cell: ours (paper). Performance is normalized to 0..1.", ""]
+    for subset, (heading, _) in SUBSETS.items():
+        table = mean_table(records, subset)
+        if not table:
+            continue
+        lines += [f"## {heading}", "", "| Replacement | " + " | ".join(learners) + " |"]
+        lines.append("|---" * (len(learners) + 1) + "|")
+        for tool in tools:
+            row = []
+            for learner in learners:
+                mean, _ = table.get(tool, {}).get(learner, (None, 0))
+                paper = PAPER_MEANS[subset].get(tool, {}).get(learner)
+                text = _fmt(mean) + (f" ({paper:.3f})" if paper is not None else "")
+                row.append(text)
+            count = max((n for _, n in table.get(tool, {}).values()), default=0)
+            lines.append(f"| {tool} (n={count}) | " + " | ".join(row) + " |")
+        lines.append("")
+    shares = threshold_shares(records)
+    if shares:
+        lines += ["## Fig. 8: share of within-task cells at ≥ threshold of max performance", ""]
+        lines.append("| Learner | " + " | ".join(f"{t:.0%}" for t in THRESHOLDS) + " |")
+        lines.append("|---" * (len(THRESHOLDS) + 1) + "|")
+        for learner in learners:
+            if learner not in shares:
+                continue
+            paper = PAPER_THRESHOLD_SHARES.get(learner)
+            cells = [
+                f"{ours:.0%}" + (f" ({paper[i]:.0%})" if paper else "")
+                for i, ours in enumerate(shares[learner])
+            ]
+            lines.append(f"| {learner} | " + " | ".join(cells) + " |")
+        lines.append("")
+    failed = [r for r in records if r.get("status") != "ok"]
+    if failed:
+        lines += [f"## Failed cells ({len(failed)})", ""]
+        lines += [f"- `{r['key']}`: {r.get('error', '')}" for r in failed]
+        lines.append("")
+    errors = [r for r in records if r.get("transform_error_mm") is not None]
+    if errors:
+        lines += ["## Learned vs true transform error (median over cells)", ""]
+        lines += [
+            "| Learner | within mm | within ° | across mm | across ° |",
+            "|---|---|---|---|---|",
+        ]
+        for learner in learners:
+            row = []
+            for within in (True, False):
+                chosen = [r for r in errors if r["learner"] == learner and r["within"] == within]
+                mm = np.median([r["transform_error_mm"] for r in chosen]) if chosen else None
+                deg = np.median([r["transform_error_deg"] for r in chosen]) if chosen else None
+                row += [_fmt(mm), _fmt(deg)]
+            lines.append(f"| {learner} | " + " | ".join(row) + " |")
+        lines.append("")
+    return "\n".join(lines)
+
+
+def write_csv(records: list[dict[str, Any]], path: Path) -> None:
+    """Mean tables in long form: subset, replacement, learner, mean, n, paper."""
+    with open(path, "w", newline="") as handle:
+        writer = csv.writer(handle)
+        writer.writerow(["subset", "replacement_tool", "learner", "mean_performance", "n", "paper"])
+        for subset in SUBSETS:
+            for tool, row in sorted(mean_table(records, subset).items()):
+                for learner, (mean, n) in sorted(row.items()):
+                    paper = PAPER_MEANS[subset].get(tool, {}).get(learner)
+                    writer.writerow([subset, tool, learner, f"{mean:.4f}", n, paper or ""])
+
+
+def plot_distributions(records: list[dict[str, Any]], path: Path, within: bool) -> None:
+    """Per replacement tool, each learner's performance distribution (like Figs. 7 and 9)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    chosen = [r for r in records if r["within"] == within]
+    learners = _ordered({r["learner"] for r in chosen}, [*PAPER_LEARNERS, "rigid-offset"])
+    tools = _ordered({r["replacement_tool"] for r in chosen}, list(PAPER_TOOLS))
+    figure, axes = plt.subplots(
+        1, max(len(tools), 1), figsize=(5 * max(len(tools), 1), 3.6), squeeze=False
+    )
+    bins = np.linspace(0, 1, 11)
+    for ax, tool in zip(axes[0], tools, strict=False):
+        data = [
+            [
+                performance(r)
+                for r in chosen
+                if r["replacement_tool"] == tool and r["learner"] == learner
+            ]
+            for learner in learners
+        ]
+        ax.hist(data, bins=bins, label=learners)
+        ax.set_title(f"{'within' if within else 'across'}-task, replacement: {tool}")
+        ax.set_xlabel("normalized performance")
+        ax.set_ylabel("executions")
+        ax.legend(fontsize=7)
+    figure.tight_layout()
+    figure.savefig(path, dpi=110)
+    plt.close(figure)
+
+
+def plot_transform_error(records: list[dict[str, Any]], path: Path) -> None:
+    """Learned-vs-true transform error (translation vs rotation) per learner."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    chosen = [r for r in records if r.get("transform_error_mm") is not None]
+    learners = _ordered({r["learner"] for r in chosen}, [*PAPER_LEARNERS, "rigid-offset"])
+    figure, axes = plt.subplots(1, 2, figsize=(10, 3.8))
+    for ax, within in zip(axes, (True, False), strict=True):
+        for learner in learners:
+            points = [
+                (r["transform_error_mm"], r["transform_error_deg"])
+                for r in chosen
+                if r["learner"] == learner and r["within"] == within
+            ]
+            if points:
+                mm, deg = np.asarray(points).T
+                ax.scatter(mm, deg, s=14, alpha=0.7, label=learner)
+        ax.set_xscale("symlog", linthresh=1.0)
+        ax.set_xlabel("translation error (mm)")
+        ax.set_ylabel("rotation error (°)")
+        ax.set_title(("within" if within else "across") + "-task: learned vs true transform")
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=7)
+    figure.tight_layout()
+    figure.savefig(path, dpi=110)
+    plt.close(figure)
+
+
+def write_report(records: list[dict[str, Any]], directory: Path) -> Path:
+    """Write ``report.md``, ``report.csv`` and the PNG plots; return the Markdown path."""
+    directory = Path(directory)
+    markdown = directory / "report.md"
+    markdown.write_text(markdown_report(records))
+    write_csv(records, directory / "report.csv")
+    for within, name in ((True, "within_distribution.png"), (False, "across_distribution.png")):
+        if any(r["within"] == within for r in records):
+            plot_distributions(records, directory / name, within)
+    if any(r.get("transform_error_mm") is not None for r in records):
+        plot_transform_error(records, directory / "transform_error.png")
+    return markdown

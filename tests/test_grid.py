@@ -1,0 +1,164 @@
+"""The benchmark grid: cells, storage, resume after SIGKILL, user learners, Ray, bad input."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from tooltransfer_env.benchmarks import grid
+from tooltransfer_env.benchmarks.cells import make_units
+from tooltransfer_env.benchmarks.report import markdown_report
+from tooltransfer_env.benchmarks.storage import ResultsDir
+
+TESTS = Path(__file__).resolve().parent
+SMALL = ["--tasks", "hammer,hook", "--sources", "hammer", "--replacements", "mug"]
+
+
+def run_grid(out: Path, *options: str) -> list[dict]:
+    grid.run(grid.parse_args(["--out", str(out), "--workers", "1", *SMALL, *options]))
+    return [json.loads(line) for line in (out / "cells.jsonl").read_text().splitlines()]
+
+
+def test_paper_grid_sizes():
+    tasks, sources, replacements = ("hook", "sweep", "hammer"), ("a", "b", "c"), ("m", "s")
+    for protocol, cells in (("within", 18), ("across", 36), ("all", 54)):
+        units = make_units(protocol, tasks, sources, replacements, ("x",), (0,))
+        assert len(units) == 18
+        all_cells = [c for u in units for c in u.cells()]
+        assert len(all_cells) == len({c.key for c in all_cells}) == cells
+
+
+def test_grid_records_every_cell_and_writes_the_report(tmp_path):
+    records = run_grid(tmp_path, "--protocol", "all", "--learners", "no-tf,best-fit,ground-truth")
+    assert len(records) == 2 * 2 * 3  # 2 correction tasks × 2 demo tasks × 3 learners
+    by_key = {r["key"]: r for r in records}
+    assert len(by_key) == len(records)
+    for record in records:
+        assert record["status"] == "ok"
+        assert 0.0 <= record["performance"] <= 1.0
+        assert record["transform_error_mm"] >= 0.0
+    truth = [r for r in records if r["learner"] == "ground-truth"]
+    assert all(r["transform_error_mm"] < 1e-6 for r in truth)
+    assert all(r["performance"] >= 0.85 for r in truth)
+    untransformed = [r for r in records if r["learner"] == "no-tf"]
+    assert max(r["performance"] for r in untransformed) < 0.5
+    for name in ("report.md", "report.csv", "within_distribution.png", "transform_error.png"):
+        assert (tmp_path / name).stat().st_size > 0
+    assert "Fig. 10a" in (tmp_path / "report.md").read_text()
+    assert len(list((tmp_path / "corrections").glob("*.npz"))) == 2
+    # A rerun finds every cell finished and adds nothing.
+    assert run_grid(tmp_path, "--protocol", "all", "--learners", "no-tf,best-fit,ground-truth") == (
+        records
+    )
+
+
+def test_user_learner_and_failing_learner(tmp_path, monkeypatch):
+    monkeypatch.syspath_prepend(str(TESTS))
+    records = run_grid(
+        tmp_path,
+        "--protocol",
+        "within",
+        "--learners",
+        "grid_learners:LastCorrection,grid_learners:Broken",
+    )
+    user = [r for r in records if r["learner"] == "grid_learners:LastCorrection"]
+    broken = [r for r in records if r["learner"] == "grid_learners:Broken"]
+    assert len(user) == len(broken) == 2
+    assert all(r["status"] == "ok" for r in user)
+    assert all(r["status"] == "failed" and "broken on purpose" in r["error"] for r in broken)
+    assert "Failed cells (2)" in markdown_report(records)
+
+
+@pytest.mark.slow
+def test_sigkill_midway_then_rerun_has_every_cell_once(tmp_path):
+    command = [
+        sys.executable,
+        "-m",
+        "tooltransfer_env.benchmarks.grid",
+        "--out",
+        str(tmp_path),
+        "--workers",
+        "1",
+        "--protocol",
+        "all",
+        "--learners",
+        "no-tf,rigid-offset",
+        "--tasks",
+        "hammer,hook,sweep",
+        "--sources",
+        "hammer",
+        "--replacements",
+        "mug",
+    ]
+    cells = tmp_path / "cells.jsonl"
+    process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 240
+    while time.time() < deadline and (not cells.exists() or cells.stat().st_size == 0):
+        time.sleep(0.2)
+    os.kill(process.pid, signal.SIGKILL)
+    process.wait()
+    partial = cells.read_text().splitlines()
+    assert 0 < len(partial) < 18, "the kill should land midway"
+    subprocess.run(command, check=True, capture_output=True)
+    keys = [json.loads(line)["key"] for line in cells.read_text().splitlines()]
+    assert len(keys) == len(set(keys)) == 18  # 3 correction tasks × 3 demo tasks × 2 learners
+
+
+def test_cut_last_line_is_repaired(tmp_path):
+    results = ResultsDir(tmp_path, {"a": 1})
+    results.append([{"key": "x"}, {"key": "y"}])
+    with open(results.cells_path, "a") as handle:
+        handle.write('{"key": "z", "trunc')
+    assert ResultsDir(tmp_path, {"a": 1}).finished_keys() == {"x", "y"}
+    assert results.cells_path.read_text().endswith("\n")
+
+
+@pytest.mark.slow
+def test_ray_backend_equals_local_backend(tmp_path):
+    pytest.importorskip("ray")
+    options = ["--protocol", "within", "--learners", "no-tf,best-fit,rigid-offset"]
+    local = run_grid(tmp_path / "local", *options)
+    grid.run(
+        grid.parse_args(
+            ["--out", str(tmp_path / "ray"), "--workers", "2", "--backend", "ray", *SMALL, *options]
+        )
+    )
+    remote = [json.loads(x) for x in (tmp_path / "ray" / "cells.jsonl").read_text().splitlines()]
+
+    def comparable(records):
+        keep = ("key", "status", "score", "performance", "success", "transform_error_mm")
+        return sorted(({k: r[k] for k in keep} for r in records), key=lambda r: r["key"])
+
+    assert comparable(remote) == comparable(local)
+
+
+@pytest.mark.parametrize(
+    ("options", "message"),
+    [
+        (["--learners", "no-tf,magic"], "valid learners"),
+        (["--learners", "nosuchmodule:Learner"], "cannot import"),
+        (["--tasks", "juggle"], "valid tasks"),
+        (["--replacements", "spoon"], "valid tools"),
+        (["--seeds", "zero"], "integers"),
+    ],
+)
+def test_bad_options_fail_before_any_work(tmp_path, options, message):
+    with pytest.raises(ValueError, match=message):
+        grid.run(grid.parse_args(["--out", str(tmp_path / "out"), *options]))
+    assert not (tmp_path / "out").exists()
+
+
+def test_unwritable_and_foreign_results_directories(tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("not a directory")
+    with pytest.raises(ValueError, match="cannot create results directory"):
+        grid.run(grid.parse_args(["--out", str(blocker / "out"), *SMALL]))
+    ResultsDir(tmp_path / "old", {"protocol": "within"})
+    with pytest.raises(ValueError, match="different configuration"):
+        grid.run(grid.parse_args(["--out", str(tmp_path / "old"), *SMALL]))
+    assert not (tmp_path / "old" / "cells.jsonl").exists()
