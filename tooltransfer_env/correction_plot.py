@@ -52,6 +52,7 @@ def plot_corrections(corrections: CorrectionMatrix, path: str | Path) -> Path:
     for label, colour in colours.items():
         chosen = np.array([c == label for c in constraints])
         if chosen.any():
+            ax.scatter(origins[chosen, 0], origins[chosen, 1], color=colour, s=16, zorder=3)
             ax.quiver(
                 origins[chosen, 0],
                 origins[chosen, 1],

@@ -27,10 +27,8 @@ from numpy.typing import ArrayLike
 
 from tooltransfer_env import geometry as geo
 from tooltransfer_env.geometry import Array
+from tooltransfer_env.plan import CONSTRAINTS
 from tooltransfer_env.validation import check_choice
-
-CONSTRAINT_LABELS = ("position", "orientation", "free")
-"""What a keyframe constrains: the tooltip position, the tooltip orientation, or nothing."""
 
 FILE_FORMAT = "tooltransfer_env.CorrectionMatrix"
 FILE_VERSION = 1
@@ -84,7 +82,7 @@ class CorrectionMatrix:
         replacement_tool: the tool the arm held while being corrected.
         keyframe_times: ``(K,)`` non-decreasing keyframe times (s), or None if unknown.
         corrected_mask: ``(K,)`` bool, True where the teacher moved the arm; None if unknown.
-        constraints: K labels from :data:`CONSTRAINT_LABELS`, or None if unknown.
+        constraints: K labels from :data:`CONSTRAINTS`, or None if unknown.
         reachable: ``(K,)`` bool, False where the teacher's ideal pose was out of reach and
             the nearest reachable pose was confirmed instead; None if unknown.
         teacher: the teacher's settings (JSON-serializable).
@@ -129,7 +127,7 @@ class CorrectionMatrix:
             ):
                 raise ValueError(f"constraints must be a sequence of {count} labels")
             constraints = tuple(
-                check_choice("constraint label", str(label), CONSTRAINT_LABELS)
+                check_choice("constraint label", str(label), CONSTRAINTS)
                 for label in constraints
             )
         for name in ("task", "source_tool", "replacement_tool"):

@@ -1,0 +1,41 @@
+"""Performance section of the correction oracle and the grid pipeline's stages.
+
+Wall time, per task, to collect one correction matrix (paper teacher, replacement tool mug,
+source tool hammer; target ≤ 2 s on one core), to demonstrate and plan a task with its DMP,
+and to execute a plan in an ``ee_pose`` environment - the three costs of a grid cell.
+"""
+
+from __future__ import annotations
+
+import time
+
+from tooltransfer_env import tools
+from tooltransfer_env.benchmarks.perf import SEED, Row
+from tooltransfer_env.demos import demonstrate, execute_plan, task_model
+from tooltransfer_env.envs.tool_transfer import ToolTransferEnv
+from tooltransfer_env.oracle import CorrectionOracle
+
+SOURCE, REPLACEMENT = "hammer", "mug"
+
+
+def oracle_rows() -> list[Row]:
+    """Per task: DMP demonstration + plan, one correction matrix, one plan execution (s)."""
+    rows = []
+    for task in tools.TASKS:
+        start = time.perf_counter()
+        plan = task_model(demonstrate(task, SOURCE, SEED)).plan()
+        planned = time.perf_counter()
+        env = ToolTransferEnv(task=task, tool=REPLACEMENT, control_mode="ee_pose")
+        oracle = CorrectionOracle(env, SOURCE, "paper")
+        oracle.collect(plan, seed=SEED)  # compiles and warms the scene
+        warm = time.perf_counter()
+        oracle.collect(plan, seed=SEED)
+        collected = time.perf_counter()
+        execute_plan(env, plan, seed=SEED)
+        executed = time.perf_counter()
+        rows += [
+            Row("oracle", f"{task}: demonstrate + DMP plan", planned - start, "s"),
+            Row("oracle", f"{task}: collect one correction matrix", collected - warm, "s"),
+            Row("oracle", f"{task}: execute one plan", executed - collected, "s"),
+        ]
+    return rows
