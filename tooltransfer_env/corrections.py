@@ -127,8 +127,7 @@ class CorrectionMatrix:
             ):
                 raise ValueError(f"constraints must be a sequence of {count} labels")
             constraints = tuple(
-                check_choice("constraint label", str(label), CONSTRAINTS)
-                for label in constraints
+                check_choice("constraint label", str(label), CONSTRAINTS) for label in constraints
             )
         for name in ("task", "source_tool", "replacement_tool"):
             if not isinstance(getattr(self, name), str):
