@@ -124,13 +124,7 @@ def plan_targets(plan: Plan, dt: float, start: Array, settle: float = SETTLE_TIM
         fraction = min_jerk(np.arange(1, round(APPROACH_TIME / dt) + 1) * dt / APPROACH_TIME)
         positions = start[:3] + fraction[:, None] * (first[:3] - start[:3])
         pieces.append(np.concatenate([positions, geo.slerp(start[3:], first[3:], fraction)], 1))
-    times = np.arange(0.0, plan.duration + settle, dt)
-    clamped = np.minimum(times, plan.times[-1])
-    index = np.clip(np.searchsorted(plan.times, clamped, side="right") - 1, 0, len(plan.times) - 2)
-    fraction = (clamped - plan.times[index]) / (plan.times[index + 1] - plan.times[index])
-    a, b = plan.poses[index], plan.poses[index + 1]
-    positions = a[:, :3] + fraction[:, None] * (b[:, :3] - a[:, :3])
-    pieces.append(np.concatenate([positions, geo.slerp(a[:, 3:], b[:, 3:], fraction)], 1))
+    pieces.append(plan.poses_at(np.arange(0.0, plan.duration + settle, dt)))
     return np.concatenate(pieces)
 
 

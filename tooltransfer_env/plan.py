@@ -6,6 +6,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from tooltransfer_env import geometry as geo
 from tooltransfer_env.geometry import Array
@@ -63,18 +64,23 @@ class Plan:
         """Length of the plan (s)."""
         return float(self.times[-1] - self.times[0])
 
+    def poses_at(self, times: ArrayLike) -> Array:
+        """EE poses ``(N, 7)`` at ``times`` (clamped to the plan): linear position, slerp."""
+        times = np.clip(np.asarray(times, dtype=np.float64), self.times[0], self.times[-1])
+        index = np.searchsorted(self.times, times, side="right") - 1
+        index = np.clip(index, 0, len(self.times) - 2)
+        fraction = (times - self.times[index]) / (self.times[index + 1] - self.times[index])
+        a, b = self.poses[index], self.poses[index + 1]
+        positions = a[..., :3] + fraction[..., None] * (b[..., :3] - a[..., :3])
+        return np.concatenate([positions, geo.slerp(a[..., 3:], b[..., 3:], fraction)], axis=-1)
+
     def pose_at(self, t: float) -> Array:
-        """EE pose at time ``t`` (clamped to the plan): linear position, slerp orientation."""
-        t = float(np.clip(t, self.times[0], self.times[-1]))
-        i = int(np.clip(np.searchsorted(self.times, t, side="right") - 1, 0, len(self.times) - 2))
-        fraction = (t - self.times[i]) / (self.times[i + 1] - self.times[i])
-        a, b = self.poses[i], self.poses[i + 1]
-        position = a[:3] + fraction * (b[:3] - a[:3])
-        return np.concatenate([position, geo.slerp(a[3:], b[3:], fraction)])
+        """EE pose ``(7,)`` at time ``t`` (clamped to the plan)."""
+        return self.poses_at(float(t))
 
     def keyframe_poses(self) -> Array:
         """``(K, 7)`` planned EE poses at the keyframe times."""
-        return np.stack([self.pose_at(t) for t in self.keyframe_times])
+        return self.poses_at(self.keyframe_times)
 
     def transformed(self, apply: Callable[[Array], Array]) -> Plan:
         """The same timing with every pose mapped by ``apply`` (e.g. a learned tool transform)."""
