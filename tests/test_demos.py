@@ -12,8 +12,8 @@ from tooltransfer_env import scene as scenes
 from tooltransfer_env import tasks, tools
 from tooltransfer_env.demos import demonstrate, execute_plan, plan_targets, task_model
 from tooltransfer_env.envs import ToolTransferEnv
-from tooltransfer_env.envs.tracking import TrackingIK
 from tooltransfer_env.robot.kinematics import pose_by_id
+from tooltransfer_env.robot.tracking import TrackingIK
 
 TOOLS = tools.SOURCE_TOOLS + tools.REPLACEMENT_TOOLS
 SEEDS = range(5)

@@ -13,9 +13,9 @@ from gymnasium import spaces
 
 from tooltransfer_env import scene as scenes
 from tooltransfer_env import tasks
-from tooltransfer_env.envs.tracking import TrackingIK
 from tooltransfer_env.geometry import Array
 from tooltransfer_env.robot.kinematics import pose_by_id
+from tooltransfer_env.robot.tracking import TrackingIK
 from tooltransfer_env.tasks.base import REWARD_TERMS, Layout, Metric
 from tooltransfer_env.validation import check_choice
 

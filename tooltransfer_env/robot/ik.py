@@ -24,9 +24,10 @@ import mujoco
 import numpy as np
 from numpy.typing import ArrayLike
 
-from tooltransfer_env.geometry import Array, as_pose, compose, inverse
+from tooltransfer_env.geometry import Array, as_pose, compose, inverse, relative
 from tooltransfer_env.robot.kinematics import as_arm_q, pose_by_id
 from tooltransfer_env.robot.names import GRIPPER_BODY, TCP_SITE, ArmIndex, frame_id
+from tooltransfer_env.robot.tracking import TrackingIK
 
 _SOLVER = "daqp"
 _STALL_RATIO = 0.9  # an iteration must shrink the error to this fraction, else posture is dropped
@@ -128,16 +129,17 @@ class InverseKinematics:
         self._limits = [mink.ConfigurationLimit(model)]
         frozen = np.setdiff1d(np.arange(model.nv), self.arm.dof).tolist()
         self._constraints = [mink.DofFreezingTask(model, frozen)] if frozen else []
-        self._continuous = ~self.arm.limited
         self._lower = np.where(self.arm.limited, self.arm.ranges[:, 0], -np.inf)
         self._upper = np.where(self.arm.limited, self.arm.ranges[:, 1], np.inf)
 
-        self._track_data = mujoco.MjData(model)
-        self._track_data.qpos[:] = self._qpos
-        self._jacobian = np.zeros((6, model.nv))
-        self._error = np.zeros(6)
-        self._quat_error = np.zeros(4)
-        self._eye = np.eye(6)
+        self._tracker = TrackingIK(
+            model,
+            self.arm,
+            position_tolerance=position_tolerance,
+            rotation_tolerance=rotation_tolerance,
+            posture_gain=_TRACK_POSTURE_GAIN,
+        )
+        self._tcp_to_frame = self._frame_in_tcp()
 
     # ----------------------------------------------------------------- public API
 
@@ -172,33 +174,25 @@ class InverseKinematics:
     ) -> IKResult:
         """Cheap solve for a target close to the pose at ``q_previous`` (one control step).
 
-        Takes up to three damped least-squares steps; if they do not reach the tolerances it
-        falls back to :meth:`solve` from their result (no restart), so the answer is as
-        trustworthy as :meth:`solve`'s.
+        Takes up to three damped least-squares steps (:class:`TrackingIK`); if they do not
+        reach the tolerances it falls back to :meth:`solve` from their result (no restart),
+        so the answer is as trustworthy as :meth:`solve`'s.
         """
         target = single_pose(target, "IK target")
         offset = None if frame_offset is None else single_pose(frame_offset, "frame offset")
+        point = self._tcp_to_frame if offset is None else compose(self._tcp_to_frame, offset)
+        tracker = self._tracker
         q = np.clip(as_arm_q(q_previous), self._lower, self._upper)
-        data = self._track_data
-        posture = self._posture_target(q)[self.arm.qpos]
-        for iteration in range(_TRACK_ITERATIONS + 1):
-            data.qpos[self.arm.qpos] = q
-            mujoco.mj_kinematics(self.model, data)
-            position_error, rotation_error, point = self._track_error(data, target, offset)
-            if position_error <= self.position_tolerance and (
-                rotation_error <= self.rotation_tolerance
-            ):
-                return IKResult(q, True, position_error, rotation_error, iteration)
-            if iteration == _TRACK_ITERATIONS:
-                break
-            q = self._damped_step(data, q, posture, point)
+        q = tracker.solve(target, q, _TRACK_ITERATIONS + 1, point)
+        if tracker.converged:
+            return IKResult(q, True, tracker.position_error, tracker.rotation_error, tracker.steps)
         fallback = self._solve(target, q, offset, _TRACK_FALLBACK_ITERATIONS, restart=False)
         return IKResult(
             fallback.q,
             fallback.success,
             fallback.position_error,
             fallback.rotation_error,
-            _TRACK_ITERATIONS + fallback.iterations,
+            _TRACK_ITERATIONS + 1 + fallback.iterations,
         )
 
     # ------------------------------------------------------------ mink (full) solve
@@ -274,9 +268,16 @@ class InverseKinematics:
     def _posture_target(self, q: Array) -> Array:
         # Continuous joints: aim at the copy of the home angle nearest to q (no unwinding).
         target = self._qpos.copy()
-        wraps = np.round((q - self.arm.home_qpos) / (2 * np.pi)) * self._continuous
-        target[self.arm.qpos] += 2 * np.pi * wraps
+        target[self.arm.qpos] = self._tracker.posture(q)
         return target
+
+    def _frame_in_tcp(self) -> Array:
+        """The driven frame's pose in the ``tcp`` frame (constant: both ride the gripper)."""
+        data = mujoco.MjData(self.model)
+        data.qpos[:] = self._qpos
+        mujoco.mj_kinematics(self.model, data)
+        tcp = pose_by_id(data, "site", self.arm.tcp_site)
+        return relative(tcp, pose_by_id(data, self.kind, self.frame_id))
 
     def _driven_pose(self, data: mujoco.MjData, offset: Array | None) -> Array:
         pose = pose_by_id(data, self.kind, self.frame_id)
@@ -287,37 +288,6 @@ class InverseKinematics:
         moved[:3] += pose[:3]
         mujoco.mju_mulQuat(moved[3:], pose[3:], offset[3:])
         return moved
-
-    def _track_error(
-        self, data: mujoco.MjData, target: Array, offset: Array | None
-    ) -> tuple[float, float, Array]:
-        """Fill the world-frame 6-D error; return its two norms and the driven point."""
-        pose = self._driven_pose(data, offset)
-        self._error[:3] = target[:3] - pose[:3]
-        current_inverse = np.empty(4)
-        mujoco.mju_negQuat(current_inverse, pose[3:])
-        mujoco.mju_mulQuat(self._quat_error, target[3:], current_inverse)
-        if self._quat_error[0] < 0.0:
-            self._quat_error *= -1.0
-        mujoco.mju_quat2Vel(self._error[3:], self._quat_error, 1.0)
-        position_error = float(np.linalg.norm(self._error[:3]))
-        return position_error, float(np.linalg.norm(self._error[3:])), pose[:3]
-
-    def _damped_step(self, data: mujoco.MjData, q: Array, posture: Array, point: Array) -> Array:
-        """One damped least-squares step towards the target, posture in the null space."""
-        mujoco.mj_comPos(self.model, data)
-        jac = self._jacobian
-        mujoco.mj_jac(self.model, data, jac[:3], jac[3:], point, self._body)
-        arm_jac = jac[:, self.arm.dof]
-        gram = arm_jac @ arm_jac.T + self._damping * self._eye
-        pseudo_inverse = arm_jac.T @ np.linalg.inv(gram)
-        step = pseudo_inverse @ self._error
-        null = _TRACK_POSTURE_GAIN * (posture - q)
-        step += null - pseudo_inverse @ (arm_jac @ null)
-        largest = np.max(np.abs(step))
-        if largest > self.max_step:
-            step *= self.max_step / largest
-        return np.clip(q + step, self._lower, self._upper)
 
 
 def single_pose(value: ArrayLike, what: str) -> Array:
