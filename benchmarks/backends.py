@@ -55,8 +55,14 @@ def run_ray(
         address = os.environ.get("RAY_ADDRESS")
         if address:
             ray.init(address=address, log_to_driver=False)
-        else:
-            ray.init(num_cpus=max(workers, 1), include_dashboard=False, log_to_driver=False)
+        else:  # workers import user learners (module:Class) from the driver's directory
+            path = os.pathsep.join([os.getcwd(), *filter(None, [os.environ.get("PYTHONPATH")])])
+            ray.init(
+                num_cpus=max(workers, 1),
+                include_dashboard=False,
+                log_to_driver=False,
+                runtime_env={"env_vars": {"PYTHONPATH": path}},
+            )
     try:
         remote = ray.remote(num_cpus=1)(run)
         pending = {remote.remote(unit): unit for unit in units}

@@ -187,7 +187,13 @@ def run(args: argparse.Namespace) -> Path:
 
 
 def main(argv: list[str] | None = None) -> None:
-    """Console entry point; bad options exit with a one-line error before any work."""
+    """Console entry point; bad options exit with a one-line error before any work.
+
+    The working directory is importable, as with ``python -m``, so a learner given as
+    ``my_learners:MyLearner`` is found next to where the command runs.
+    """
+    if os.getcwd() not in sys.path:
+        sys.path.insert(0, os.getcwd())
     args = parse_args(argv)
     try:
         run(args)
