@@ -31,7 +31,7 @@ from tooltransfer_env import tasks, tools
 from tooltransfer_env.baselines import load_learner
 from tooltransfer_env.benchmarks.backends import BACKENDS, run_units
 from tooltransfer_env.benchmarks.cells import PROTOCOLS, make_units
-from tooltransfer_env.benchmarks.pipeline import UnitJob, run_unit
+from tooltransfer_env.benchmarks.pipeline import UnitJob, import_modules, run_unit
 from tooltransfer_env.benchmarks.report import markdown_report, write_report
 from tooltransfer_env.benchmarks.storage import ResultsDir
 from tooltransfer_env.teachers import TEACHER_PROFILES, teacher_settings
@@ -105,11 +105,21 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         default=Path("results/grid"),
         help="results directory (default: results/grid)",
     )
+    parser.add_argument(
+        "--import",
+        dest="imports",
+        action="append",
+        default=[],
+        metavar="MODULE",
+        help="import MODULE first, here and in every worker (e.g. one that registers your own "
+        "tools with Tool.from_mesh); repeatable",
+    )
     return parser.parse_args(argv)
 
 
 def configuration(args: argparse.Namespace) -> dict[str, Any]:
     """The run's configuration, validated; stored as ``config.json`` (versions included)."""
+    import_modules(args.imports)
     for task in args.tasks:
         check_choice("task", task, tasks.names())
     for tool in (*args.sources, *args.replacements):
@@ -132,6 +142,7 @@ def configuration(args: argparse.Namespace) -> dict[str, Any]:
         "tasks": list(args.tasks),
         "sources": list(args.sources),
         "replacements": list(args.replacements),
+        "imports": list(args.imports),
         "versions": {
             "tooltransfer_env": metadata.version("tooltransfer_env"),
             "mujoco": mujoco.__version__,
@@ -160,6 +171,7 @@ def run(args: argparse.Namespace) -> Path:
             args.randomize,
             results.corrections_path(unit.name),
             frozenset(finished),
+            tuple(args.imports),
         )
         for unit in units
         if any(cell.key not in finished for cell in unit.cells())

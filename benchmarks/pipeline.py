@@ -17,8 +17,10 @@ not fitted on the corrections: it uses the demo task's true transform.
 
 from __future__ import annotations
 
+import importlib
 import time
 import traceback
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -48,6 +50,17 @@ class UnitJob:
     corrections_path: Path
     skip: frozenset[str] = frozenset()
     """Keys of cells already finished (not executed again)."""
+    imports: tuple[str, ...] = ()
+    """Modules imported before the unit runs (e.g. ones that register user tools)."""
+
+
+def import_modules(names: Sequence[str]) -> None:
+    """Import each named module (registering its tools, learners, ...); clear errors."""
+    for name in names:
+        try:
+            importlib.import_module(name)
+        except ImportError as error:
+            raise ValueError(f"cannot import module {name!r} given by --import: {error}") from error
 
 
 def _env(task: str, tool: str, randomize: bool) -> ToolTransferEnv:
@@ -93,6 +106,7 @@ def run_unit(job: UnitJob) -> list[dict[str, Any]]:
     BLAS runs on one thread here: the grid is parallel across units, and a fixed thread
     count keeps floating-point sums in the same order on every backend and machine size.
     """
+    import_modules(job.imports)
     with threadpool_limits(limits=1):
         return _run_unit(job)
 

@@ -74,6 +74,35 @@ def test_user_learner_and_failing_learner(tmp_path, monkeypatch):
     assert "Failed cells (2)" in markdown_report(records)
 
 
+def test_user_tool_registered_by_an_imported_module(tmp_path, monkeypatch):
+    monkeypatch.syspath_prepend(str(TESTS))
+    monkeypatch.setenv("TOOLTRANSFER_CACHE", str(tmp_path / "cache"))
+    options = [
+        "--import",
+        "grid_tools",
+        "--tasks",
+        "hammer",
+        "--sources",
+        "hammer",
+        "--replacements",
+        "grid-paddle",
+        "--learners",
+        "no-tf,ground-truth",
+        "--protocol",
+        "within",
+        "--out",
+        str(tmp_path / "out"),
+        "--workers",
+        "1",
+    ]
+    grid.run(grid.parse_args(options))
+    records = [json.loads(x) for x in (tmp_path / "out" / "cells.jsonl").read_text().splitlines()]
+    assert {r["replacement_tool"] for r in records} == {"grid-paddle"}
+    assert all(r["status"] == "ok" for r in records)
+    with pytest.raises(ValueError, match="cannot import module 'no_such_tools'"):
+        grid.run(grid.parse_args(["--import", "no_such_tools", "--out", str(tmp_path / "x")]))
+
+
 @pytest.mark.slow
 def test_sigkill_midway_then_rerun_has_every_cell_once(tmp_path):
     command = [
