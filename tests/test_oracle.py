@@ -38,6 +38,18 @@ def test_perfect_teacher_is_competent(task, source, replacement):
     assert result["performance"] >= 0.85, result
 
 
+@pytest.mark.slow
+@pytest.mark.parametrize("task", tools.TASKS)
+def test_corrections_with_slack_within_the_constraint_stay_competent(task):
+    slack = TeacherSettings(
+        correct_transit=True, slack_rotation=np.radians(20.0), slack_translation=0.015
+    )
+    oracle = oracle_for(task, "mug", "hammer", slack)
+    matrix = oracle.collect(source_plan(task, "hammer"), seed=2)
+    corrected_plan = TaskModel(matrix.corrected, matrix.keyframe_times, matrix.constraints).plan()
+    assert execute_plan(oracle.env, corrected_plan, seed=2)["performance"] >= 0.85
+
+
 def test_matrix_records_attempted_plan_poses_and_confirmed_corrections():
     oracle = oracle_for("sweep", "mug", "paintbrush", TeacherSettings())  # exact, transit kept
     plan = source_plan("sweep", "paintbrush")

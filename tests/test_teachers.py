@@ -72,9 +72,41 @@ def test_same_seed_same_corrections():
 
 def test_profiles_and_bad_settings():
     assert teacher_settings("paper") is TEACHER_PROFILES["paper"]
-    with pytest.raises(ValueError, match="valid teacher profiles: paper, perfect, sloppy"):
+    with pytest.raises(ValueError, match="valid teacher profiles: human, paper, perfect, sloppy"):
         teacher_settings("lazy")
     with pytest.raises(ValueError, match="position_sigma"):
         TeacherSettings(position_sigma=-1.0)
     with pytest.raises(ValueError, match="outlier_probability"):
         TeacherSettings(outlier_probability=1.5)
+
+
+TOOLTIP = geo.make_pose([0.0, 0.03, 0.2], geo.quat_from_axis_angle([1, 0, 0], 0.7))
+
+
+def test_slack_moves_the_tool_within_the_keyframe_constraint():
+    settings = TeacherSettings(slack_rotation=np.radians(20.0), slack_translation=0.015)
+    teacher = GeometricTeacher(OFFSET, settings, np.random.default_rng(3), TOOLTIP)
+    ideal_tooltip = geo.compose(teacher.ideal(ATTEMPTED), TOOLTIP)
+    spins, slides = [], []
+    for _ in range(300):
+        tip = geo.compose(teacher.correct(ATTEMPTED, "position").pose, TOOLTIP)
+        assert geo.position_distance(tip, ideal_tooltip) < 1e-9  # the tooltip stays put
+        turn = geo.relative(ideal_tooltip, tip)[3:]
+        np.testing.assert_allclose(geo.quat_to_rotvec(turn)[:2], 0.0, atol=1e-9)  # about z
+        spins.append(geo.quat_to_rotvec(turn)[2])
+        tip = geo.compose(teacher.correct(ATTEMPTED, "orientation").pose, TOOLTIP)
+        assert geo.quat_angle(tip[3:], ideal_tooltip[3:]) < 1e-7  # orientation stays
+        shift = geo.relative(ideal_tooltip, tip)[:3]
+        np.testing.assert_allclose(shift[[0, 2]], 0.0, atol=1e-9)  # across the surface (y)
+        slides.append(shift[1])
+    assert max(np.abs(spins)) <= np.radians(20.0) and np.std(spins) > np.radians(8.0)
+    assert max(np.abs(slides)) <= 0.015 and np.std(slides) > 0.006
+
+
+def test_human_profile_has_slack_and_paper_noise():
+    human, paper = TEACHER_PROFILES["human"], TEACHER_PROFILES["paper"]
+    assert human.slack_rotation > 0 and human.slack_translation > 0
+    assert (human.position_sigma, human.rotation_sigma) == (
+        paper.position_sigma,
+        paper.rotation_sigma,
+    )

@@ -91,7 +91,10 @@ class CorrectionOracle(gym.Wrapper):
         base = self._base
         teacher_seed = None if seed is None else (seed, TEACHER_STREAM)
         teacher = GeometricTeacher(
-            self.true_offset, self.settings, np.random.default_rng(teacher_seed)
+            self.true_offset,
+            self.settings,
+            np.random.default_rng(teacher_seed),
+            base.scene.tool.tooltip_in_tcp(base.task.name),
         )
         self.env.reset(seed=seed)
         self._move(base.tcp_pose(), plan.poses[0], APPROACH_TIME)

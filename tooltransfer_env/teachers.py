@@ -14,7 +14,14 @@ carry explicit, seeded imperfections:
   displaced by a uniformly random offset of up to ``outlier_position`` (m, per axis) and
   ``outlier_rotation`` (rad, about a random axis) - a teacher who grabbed the arm wrongly.
 
-Transit keyframes: the ``paper`` and ``sloppy`` teachers confirm free-transit keyframes
+* slack within the constraint (``human`` profile): at a keyframe that constrains the tooltip
+  position the tool is turned by up to ``slack_rotation`` about its tooltip's working
+  normal, and at one that constrains the orientation the tooltip slides by up to
+  ``slack_translation`` across its working surface - the freedom a person takes, which
+  gives corrections the structure of the paper's Fig. 3 (EE poses revolving about a
+  tooltip; orientations shared while positions spread).
+
+Transit keyframes: the ``paper``, ``human`` and ``sloppy`` teachers confirm free-transit keyframes
 unchanged, like the paper's teacher (its Fig. 4 shows them grey, near the origin), so the
 learners must reject them as outliers.  The ``perfect`` teacher corrects them too
 (``correct_transit``): a source tool's transit pose can hold the replacement tool turned by
@@ -52,6 +59,13 @@ class TeacherSettings:
     """Largest rotation of an outlier (rad)."""
     correct_transit: bool = False
     """Also correct free-transit keyframes (False: confirm them unchanged, as in the paper)."""
+    slack_rotation: float = 0.0
+    """Largest spin (rad) of the tool about its tooltip's working normal at a keyframe that
+    constrains the tooltip position (uniform, seeded): a person placing the tooltip does not
+    care how the tool is turned about it (the paper's Fig. 3b tooltip constraint)."""
+    slack_translation: float = 0.0
+    """Largest slide (m) of the tooltip across its working surface (tooltip y axis) at a
+    keyframe that constrains the orientation (uniform, seeded; the paper's Fig. 3a)."""
 
     def __post_init__(self) -> None:
         for name, value in asdict(self).items():
@@ -78,6 +92,14 @@ TEACHER_PROFILES: dict[str, TeacherSettings] = {
     # A hurried teacher: more noise and one correction in ten grabbed wrongly.
     "sloppy": TeacherSettings(
         position_sigma=0.008, rotation_sigma=np.radians(4.0), outlier_probability=0.1
+    ),
+    # The paper's noise, and the freedom a person takes within each constraint: the tool
+    # turned up to 20° about a placed tooltip, a hook slid up to 1.5 cm along the box.
+    "human": TeacherSettings(
+        position_sigma=0.003,
+        rotation_sigma=np.radians(1.5),
+        slack_rotation=np.radians(20.0),
+        slack_translation=0.015,
     ),
 }
 """Named teacher profiles; ``paper`` is the benchmark default."""
@@ -110,6 +132,8 @@ class GeometricTeacher:
             :func:`tooltransfer_env.tools.ground_truth.true_transform`.
         settings: a profile name from :data:`TEACHER_PROFILES` or :class:`TeacherSettings`.
         rng: the generator every random draw comes from.
+        tooltip_in_tcp: the replacement tool's task tooltip in the TCP frame (needed for the
+            slack settings, which move the tool about its tooltip; default: the TCP itself).
     """
 
     def __init__(
@@ -117,8 +141,10 @@ class GeometricTeacher:
         true_offset: ArrayLike,
         settings: str | TeacherSettings,
         rng: np.random.Generator,
+        tooltip_in_tcp: ArrayLike = geo.IDENTITY_POSE,
     ) -> None:
         self.true_offset = geo.as_pose(true_offset, "true offset")
+        self.tooltip_in_tcp = geo.as_pose(tooltip_in_tcp, "tooltip in TCP frame")
         self.settings = teacher_settings(settings)
         self.rng = rng
 
@@ -131,12 +157,26 @@ class GeometricTeacher:
         attempted = geo.as_pose(attempted, "attempted pose")
         if constraint == "free" and not self.settings.correct_transit:
             return Correction(attempted, corrected=False, outlier=False)
-        pose = self.ideal(attempted)
+        pose = self._slack(self.ideal(attempted), constraint)
         outlier = bool(self.rng.random() < self.settings.outlier_probability)
         if outlier:
             pose = self._displace(pose)
         pose = self._add_noise(pose)
         return Correction(pose, corrected=True, outlier=outlier)
+
+    def _slack(self, pose: Array, constraint: str) -> Array:
+        """Move the tool within the keyframe's constraint, about its tooltip frame."""
+        settings = self.settings
+        if constraint == "position" and settings.slack_rotation > 0:
+            angle = self.rng.uniform(-1, 1) * settings.slack_rotation
+            move = geo.make_pose(np.zeros(3), geo.quat_from_axis_angle([0.0, 0.0, 1.0], angle))
+        elif constraint == "orientation" and settings.slack_translation > 0:
+            slide = self.rng.uniform(-1, 1) * settings.slack_translation
+            move = geo.make_pose([0.0, slide, 0.0], geo.IDENTITY_QUAT)
+        else:
+            return pose
+        tooltip = geo.compose(pose, self.tooltip_in_tcp)
+        return geo.compose(geo.compose(tooltip, move), geo.inverse(self.tooltip_in_tcp))
 
     def _add_noise(self, pose: Array) -> Array:
         position = pose[:3] + self.rng.normal(0.0, self.settings.position_sigma, 3)
