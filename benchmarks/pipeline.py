@@ -18,6 +18,7 @@ not fitted on the corrections: it uses the demo task's true transform.
 from __future__ import annotations
 
 import importlib
+import json
 import time
 import traceback
 from collections.abc import Sequence
@@ -95,6 +96,16 @@ def transform_error(
     return float(position.mean() * 1e3), float(np.degrees(angle).mean())
 
 
+def _diagnostics(transform: Any) -> Any:
+    """A transform's diagnostics as JSON-ready data (a user's transform may have none)."""
+    diagnostics = to_jsonable(getattr(transform, "diagnostics", {}))
+    try:
+        json.dumps(diagnostics, allow_nan=False)
+    except (TypeError, ValueError):
+        return {"unserializable": repr(diagnostics)[:500]}
+    return diagnostics
+
+
 def _record(cell: Cell, **fields: Any) -> dict[str, Any]:
     base = {"key": cell.key, **vars(cell), "within": cell.within}
     return to_jsonable({**base, **fields})
@@ -163,7 +174,7 @@ def _run_unit(job: UnitJob) -> list[dict[str, Any]]:
                     score=result["score"],
                     performance=result["performance"],
                     success=result["success"],
-                    diagnostics=transform.diagnostics,
+                    diagnostics=_diagnostics(transform),
                     transform_error_mm=mm,
                     transform_error_deg=deg,
                     execute_s=time.perf_counter() - start,

@@ -15,3 +15,16 @@ class Broken:
 
     def fit(self, corrections):
         raise RuntimeError("this learner is broken on purpose")
+
+
+class BareTransform:
+    """A user's learner whose transform has ``apply`` only (no diagnostics)."""
+
+    def fit(self, corrections):
+        offset = RigidOffsetTransform.offsets(corrections)[-1]
+
+        class Shift:
+            def apply(self, poses):
+                return RigidOffsetTransform(offset).apply(poses)
+
+        return Shift()

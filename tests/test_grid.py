@@ -64,7 +64,7 @@ def test_user_learner_and_failing_learner(tmp_path, monkeypatch):
         "--protocol",
         "within",
         "--learners",
-        "grid_learners:LastCorrection,grid_learners:Broken",
+        "grid_learners:LastCorrection,grid_learners:Broken,grid_learners:BareTransform",
     )
     user = [r for r in records if r["learner"] == "grid_learners:LastCorrection"]
     broken = [r for r in records if r["learner"] == "grid_learners:Broken"]
@@ -72,6 +72,8 @@ def test_user_learner_and_failing_learner(tmp_path, monkeypatch):
     assert all(r["status"] == "ok" for r in user)
     assert all(r["status"] == "failed" and "broken on purpose" in r["error"] for r in broken)
     assert "Failed cells (2)" in markdown_report(records)
+    bare = [r for r in records if r["learner"] == "grid_learners:BareTransform"]
+    assert [r["status"] for r in bare] == ["ok", "ok"] and bare[0]["diagnostics"] == {}
 
 
 def test_user_tool_registered_by_an_imported_module(tmp_path, monkeypatch):
