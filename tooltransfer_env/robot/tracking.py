@@ -80,9 +80,8 @@ class TrackingIK:
         self._upper = np.where(arm.limited, arm.ranges[:, 1], np.inf)
         self._home = np.asarray(arm.home_qpos, dtype=np.float64)
         self._continuous = ~np.asarray(arm.limited)
-        self._jacp = np.zeros((3, model.nv))
-        self._jacr = np.zeros((3, model.nv))
-        self._jacobian = np.zeros((6, len(arm.dof)))
+        self._jac = np.zeros((6, model.nv))  # rows: position then rotation Jacobian
+        self._jacp, self._jacr = self._jac[:3], self._jac[3:]
         self._error = np.zeros(6)
         self._quat = np.zeros(4)
         self._inverse = np.zeros(4)
@@ -144,9 +143,7 @@ class TrackingIK:
                 mujoco.mj_jacSite(model, data, self._jacp, self._jacr, site)
             else:
                 mujoco.mj_jac(model, data, self._jacp, self._jacr, point, self._body)
-            jacobian = self._jacobian
-            jacobian[:3] = self._jacp[:, self._dof]
-            jacobian[3:] = self._jacr[:, self._dof]
+            jacobian = self._jac[:, self._dof]  # the arm's columns (a view for a slice)
             # Damped least squares plus a null-space pull v towards home:
             # step = v + Jᵀ (J Jᵀ + λ² I)⁻¹ (e − J v)  (= J⁺e + (I − J⁺J) v).
             if posture is None:  # only when a step is taken: a held target costs no more
@@ -162,6 +159,5 @@ class TrackingIK:
                 step *= MAX_STEP / largest
             q += step
             self.steps += 1
-            np.maximum(q, self._lower, out=q)
-            np.minimum(q, self._upper, out=q)
+            np.clip(q, self._lower, self._upper, out=q)
         return q
