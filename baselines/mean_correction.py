@@ -13,10 +13,9 @@ from tooltransfer_env.learners import (
     PaperTransform,
     ToolTransform,
     check_corrections,
-    identity_fallback,
 )
 
-from .rows import informative_rows, unchanged
+from .rows import rows_to_learn
 
 LEARNER_NAME = "mean-correction"
 
@@ -38,14 +37,11 @@ class MeanCorrection:
     def fit(self, corrections: CorrectionMatrix) -> ToolTransform:
         """Average the differences; the identity if there is nothing to average."""
         corrections = check_corrections(corrections)
-        rows, selection = informative_rows(corrections, self.use_metadata)
-        context = {"rows": rows, "selection": selection}
-        if unchanged(corrections):
-            return identity_fallback(
-                LEARNER_NAME, "no correction changed its pose; nothing to learn", **context
-            )
-        if rows.size == 0:
-            return identity_fallback(LEARNER_NAME, f"no rows selected ({selection})", **context)
+        rows, context, nothing_to_learn = rows_to_learn(
+            corrections, self.use_metadata, LEARNER_NAME
+        )
+        if nothing_to_learn is not None:
+            return nothing_to_learn
         translations, rotations = PaperTransform.differences(corrections)
         t_hat = translations[rows].mean(axis=0)
         r_hat = geo.average_quaternions(rotations[rows])

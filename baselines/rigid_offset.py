@@ -23,7 +23,7 @@ from tooltransfer_env.learners import (
     identity_fallback,
 )
 
-from .rows import informative_rows, unchanged
+from .rows import rows_to_learn
 
 LEARNER_NAME = "rigid-offset"
 DEFAULT_POSITION_TOLERANCE = 0.03
@@ -72,14 +72,11 @@ class RigidOffset:
     def fit(self, corrections: CorrectionMatrix) -> ToolTransform:
         """Estimate X robustly; the identity (with the reason) if the corrections disagree."""
         corrections = check_corrections(corrections)
-        rows, selection = informative_rows(corrections, self.use_metadata)
-        context = {"rows": rows, "selection": selection}
-        if unchanged(corrections):
-            return identity_fallback(
-                LEARNER_NAME, "no correction changed its pose; nothing to learn", **context
-            )
-        if rows.size == 0:
-            return identity_fallback(LEARNER_NAME, f"no rows selected ({selection})", **context)
+        rows, context, nothing_to_learn = rows_to_learn(
+            corrections, self.use_metadata, LEARNER_NAME
+        )
+        if nothing_to_learn is not None:
+            return nothing_to_learn
         estimates = RigidOffsetTransform.offsets(corrections)[rows]
         inliers = self._largest_agreement(estimates)
         offset = self._average(estimates[inliers])

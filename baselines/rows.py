@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from numpy.typing import NDArray
 
 from tooltransfer_env.corrections import CorrectionMatrix
-from tooltransfer_env.learners import PaperTransform
+from tooltransfer_env.learners import IdentityTransform, PaperTransform, identity_fallback
 
 _UNCHANGED = 1e-12  # a difference below this (m, quaternion vector part) is no correction
 
@@ -41,3 +43,22 @@ def informative_rows(
         keep &= corrections.reachable
         how.append("reachable")
     return np.flatnonzero(keep), ", ".join(how)
+
+
+def rows_to_learn(
+    corrections: CorrectionMatrix, use_metadata: bool, learner: str
+) -> tuple[NDArray[np.intp], dict[str, Any], IdentityTransform | None]:
+    """The rows ``learner`` fits, their diagnostics, and the identity when it has none.
+
+    The third item is None when there is something to fit; otherwise it is the identity
+    transform whose diagnostics say why (no correction changed a pose, or no row selected).
+    """
+    rows, selection = informative_rows(corrections, use_metadata)
+    context: dict[str, Any] = {"rows": rows, "selection": selection}
+    if unchanged(corrections):
+        reason = "no correction changed its pose; nothing to learn"
+    elif rows.size == 0:
+        reason = f"no rows selected ({selection})"
+    else:
+        return rows, context, None
+    return rows, context, identity_fallback(learner, reason, **context)
