@@ -18,10 +18,10 @@ Built-in learners, by the names the benchmark uses (:data:`BUILTIN_LEARNERS`):
 
 from __future__ import annotations
 
-import importlib
 from collections.abc import Callable
 
 from tooltransfer_env.learners import Learner
+from tooltransfer_env.validation import load_class_instance
 
 from .ground_truth import GroundTruthTransform
 from .mean_correction import MeanCorrection
@@ -70,21 +70,7 @@ def load_learner(spec: str) -> Learner:
     valid = f"valid learners: {', '.join(BUILTIN_LEARNERS)}, or 'module:Class'"
     if spec in BUILTIN_LEARNERS:
         return BUILTIN_LEARNERS[spec]()
-    module_name, colon, class_name = spec.partition(":")
-    if not colon or not module_name or not class_name:
-        raise ValueError(f"unknown learner {spec!r}; {valid}")
-    try:
-        module = importlib.import_module(module_name)
-    except ImportError as error:
-        raise ValueError(
-            f"cannot import {module_name!r} for learner {spec!r}: {error}; {valid}"
-        ) from error
-    if not hasattr(module, class_name):
-        raise ValueError(f"module {module_name!r} has no {class_name!r}; {valid}")
-    try:
-        learner = getattr(module, class_name)()
-    except TypeError as error:
-        raise ValueError(f"cannot build {spec!r} without arguments: {error}; {valid}") from error
+    learner = load_class_instance(spec, "learner", valid)
     if not isinstance(learner, Learner):
         raise ValueError(f"{spec!r} has no fit(corrections) method, so it is not a learner")
     return learner

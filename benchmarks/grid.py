@@ -34,7 +34,7 @@ from tooltransfer_env.benchmarks.cells import PROTOCOLS, make_units
 from tooltransfer_env.benchmarks.pipeline import UnitJob, import_modules, run_unit
 from tooltransfer_env.benchmarks.report import markdown_report, write_report
 from tooltransfer_env.benchmarks.storage import ResultsDir
-from tooltransfer_env.teachers import TEACHER_PROFILES, teacher_settings
+from tooltransfer_env.teachers import TEACHER_PROFILES, load_teacher
 from tooltransfer_env.validation import check_choice
 
 DEFAULT_LEARNERS = ("no-tf", "linear", "rotation", "best-fit", "rigid-offset", "ground-truth")
@@ -68,8 +68,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument(
         "--teacher",
         default="paper",
-        choices=sorted(TEACHER_PROFILES),
-        help="simulated teacher profile (default: paper)",
+        help=f"who corrects: a simulated profile ({', '.join(TEACHER_PROFILES)}) or "
+        "module:Class of a teacher (default: paper)",
     )
     parser.add_argument(
         "--no-randomize",
@@ -126,7 +126,7 @@ def configuration(args: argparse.Namespace) -> dict[str, Any]:
         tools.get(tool)
     for learner in args.learners:
         load_learner(learner)
-    teacher_settings(args.teacher)
+    load_teacher(args.teacher)
     try:
         seeds = [int(seed) for seed in args.seeds]
     except ValueError as error:

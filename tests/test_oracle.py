@@ -12,7 +12,7 @@ from tooltransfer_env.envs.tool_transfer import ToolTransferEnv
 from tooltransfer_env.oracle import CorrectionOracle
 from tooltransfer_env.plan import Plan
 from tooltransfer_env.skills.dmp import TaskModel
-from tooltransfer_env.teachers import TeacherSettings
+from tooltransfer_env.teachers import UNDO, GeometricTeacher, TeacherSettings
 
 
 def source_plan(task: str, source: str, seed: int = 0) -> Plan:
@@ -60,7 +60,7 @@ def test_matrix_records_attempted_plan_poses_and_confirmed_corrections():
     mask = matrix.corrected_mask
     assert mask.any() and not mask.all()
     np.testing.assert_array_equal(mask, [c != "free" for c in plan.constraints])
-    ideal = geo.compose(matrix.original[mask], oracle.true_offset)
+    ideal = geo.compose(matrix.original[mask], tools.true_transform("sweep", "paintbrush", "mug"))
     position, angle = geo.pose_distance(matrix.corrected[mask], ideal)
     assert position.max() < 1e-9 and angle.max() < 1e-6  # the perfect teacher's pose
     np.testing.assert_array_equal(matrix.corrected[~mask], matrix.original[~mask])
@@ -77,6 +77,40 @@ def test_same_seed_gives_identical_matrix_and_save_load_is_bit_exact(tmp_path):
     assert not np.array_equal(first.corrected, other.corrected)
     path = first.save(tmp_path / "corrections.npz")
     assert CorrectionMatrix.load(path) == first
+
+
+class UndoOnce(GeometricTeacher):
+    """The perfect teacher, who takes back keyframe 2's confirmation once, at keyframe 3."""
+
+    def __init__(self) -> None:
+        super().__init__("perfect")
+        self.asked: list[int] = []
+
+    def correct(self, keyframe):
+        self.asked.append(keyframe.index)
+        if keyframe.index == 3 and self.asked.count(3) == 1:
+            return UNDO
+        return super().correct(keyframe)
+
+
+def test_undo_asks_again_and_gives_the_same_matrix():
+    plan = source_plan("hammer", "spatula")
+    plain = oracle_for("hammer", "mug", "spatula", "perfect").collect(plan, seed=1)
+    teacher = UndoOnce()
+    undone = oracle_for("hammer", "mug", "spatula", teacher).collect(plan, seed=1)
+    count = len(plan.keyframe_times)
+    assert teacher.asked == [0, 1, 2, 3, 2, *range(3, count)]
+    np.testing.assert_array_equal(undone.corrected, plain.corrected)
+    np.testing.assert_array_equal(undone.original, plain.original)
+
+
+def test_a_teacher_answering_garbage_gets_a_clear_error():
+    class Garbage(GeometricTeacher):
+        def correct(self, keyframe):
+            return keyframe.attempted
+
+    with pytest.raises(ValueError, match="a teacher returns a Correction or UNDO"):
+        oracle_for("hammer", "mug", "spatula", Garbage()).collect(source_plan("hammer", "spatula"))
 
 
 def test_correction_field_plot(tmp_path):
@@ -105,7 +139,7 @@ def test_bad_input_gives_clear_errors():
     env = ToolTransferEnv(task="sweep", tool="mug", control_mode="ee_pose")
     with pytest.raises(ValueError, match="valid tools"):
         CorrectionOracle(env, "spoon")
-    with pytest.raises(ValueError, match="valid teacher profiles"):
+    with pytest.raises(ValueError, match="valid teachers"):
         CorrectionOracle(env, "paintbrush", "lazy")
     with pytest.raises(ValueError, match="ee_pose"):
         CorrectionOracle(ToolTransferEnv(task="sweep", tool="mug"), "paintbrush")

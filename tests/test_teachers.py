@@ -6,8 +6,13 @@ import pytest
 from tooltransfer_env import geometry as geo
 from tooltransfer_env.teachers import (
     TEACHER_PROFILES,
+    UNDO,
+    Correction,
     GeometricTeacher,
+    Keyframe,
+    Teacher,
     TeacherSettings,
+    load_teacher,
     teacher_settings,
 )
 
@@ -15,24 +20,34 @@ OFFSET = geo.make_pose([0.02, -0.05, 0.08], geo.quat_from_axis_angle([1, 2, 0], 
 ATTEMPTED = geo.make_pose([0.5, 0.1, 0.2], geo.quat_from_axis_angle([0, 1, 0], 3.0))
 
 
+def geometric(settings, rng, tooltip=geo.IDENTITY_POSE) -> GeometricTeacher:
+    teacher = GeometricTeacher(settings)
+    teacher.prepare(OFFSET, tooltip, rng)
+    return teacher
+
+
+def keyframe(constraint: str) -> Keyframe:
+    return Keyframe(index=1, time=1.0, constraint=constraint, attempted=ATTEMPTED)
+
+
 def test_perfect_teacher_returns_attempted_composed_with_true_offset():
-    teacher = GeometricTeacher(OFFSET, "perfect", np.random.default_rng(0))
-    answer = teacher.correct(ATTEMPTED, "position")
+    teacher = geometric("perfect", np.random.default_rng(0))
+    answer = teacher.correct(keyframe("position"))
     np.testing.assert_allclose(answer.pose[:3], geo.compose(ATTEMPTED, OFFSET)[:3], atol=1e-12)
     assert geo.quat_angle(answer.pose[3:], geo.compose(ATTEMPTED, OFFSET)[3:]) < 1e-7
     assert answer.corrected and not answer.outlier
 
 
 def test_free_keyframes_are_confirmed_unchanged():
-    teacher = GeometricTeacher(OFFSET, "sloppy", np.random.default_rng(0))
-    answer = teacher.correct(ATTEMPTED, "free")
+    teacher = geometric("sloppy", np.random.default_rng(0))
+    answer = teacher.correct(keyframe("free"))
     np.testing.assert_array_equal(answer.pose, geo.as_pose(ATTEMPTED))
     assert not answer.corrected
 
 
 def test_perfect_teacher_also_corrects_transit_keyframes():
-    teacher = GeometricTeacher(OFFSET, "perfect", np.random.default_rng(0))
-    answer = teacher.correct(ATTEMPTED, "free")
+    teacher = geometric("perfect", np.random.default_rng(0))
+    answer = teacher.correct(keyframe("free"))
     assert answer.corrected
     position, angle = geo.pose_distance(answer.pose, teacher.ideal(ATTEMPTED))
     assert position < 1e-12 and angle < 1e-7
@@ -40,9 +55,9 @@ def test_perfect_teacher_also_corrects_transit_keyframes():
 
 def test_noise_statistics_match_settings():
     settings = TeacherSettings(position_sigma=0.004, rotation_sigma=np.radians(2.0))
-    teacher = GeometricTeacher(OFFSET, settings, np.random.default_rng(1))
+    teacher = geometric(settings, np.random.default_rng(1))
     ideal = teacher.ideal(ATTEMPTED)
-    answers = np.stack([teacher.correct(ATTEMPTED, "position").pose for _ in range(4000)])
+    answers = np.stack([teacher.correct(keyframe("position")).pose for _ in range(4000)])
     position_noise = answers[:, :3] - ideal[:3]
     rotation_noise = geo.quat_to_rotvec(geo.multiply(answers[:, 3:], geo.conjugate(ideal[3:])))
     for noise, sigma in ((position_noise, 0.004), (rotation_noise, np.radians(2.0))):
@@ -52,8 +67,8 @@ def test_noise_statistics_match_settings():
 
 def test_outlier_rate_matches_probability():
     settings = TeacherSettings(outlier_probability=0.25)
-    teacher = GeometricTeacher(OFFSET, settings, np.random.default_rng(2))
-    answers = [teacher.correct(ATTEMPTED, "orientation") for _ in range(2000)]
+    teacher = geometric(settings, np.random.default_rng(2))
+    answers = [teacher.correct(keyframe("orientation")) for _ in range(2000)]
     rate = np.mean([a.outlier for a in answers])
     assert rate == pytest.approx(0.25, abs=0.03)
     ideal = teacher.ideal(ATTEMPTED)
@@ -63,8 +78,8 @@ def test_outlier_rate_matches_probability():
 
 def test_same_seed_same_corrections():
     def run(seed):
-        teacher = GeometricTeacher(OFFSET, "sloppy", np.random.default_rng(seed))
-        return np.stack([teacher.correct(ATTEMPTED, "position").pose for _ in range(20)])
+        teacher = geometric("sloppy", np.random.default_rng(seed))
+        return np.stack([teacher.correct(keyframe("position")).pose for _ in range(20)])
 
     np.testing.assert_array_equal(run(5), run(5))
     assert not np.array_equal(run(5), run(6))
@@ -85,16 +100,16 @@ TOOLTIP = geo.make_pose([0.0, 0.03, 0.2], geo.quat_from_axis_angle([1, 0, 0], 0.
 
 def test_slack_moves_the_tool_within_the_keyframe_constraint():
     settings = TeacherSettings(slack_rotation=np.radians(20.0), slack_translation=0.015)
-    teacher = GeometricTeacher(OFFSET, settings, np.random.default_rng(3), TOOLTIP)
+    teacher = geometric(settings, np.random.default_rng(3), TOOLTIP)
     ideal_tooltip = geo.compose(teacher.ideal(ATTEMPTED), TOOLTIP)
     spins, slides = [], []
     for _ in range(300):
-        tip = geo.compose(teacher.correct(ATTEMPTED, "position").pose, TOOLTIP)
+        tip = geo.compose(teacher.correct(keyframe("position")).pose, TOOLTIP)
         assert geo.position_distance(tip, ideal_tooltip) < 1e-9  # the tooltip stays put
         turn = geo.relative(ideal_tooltip, tip)[3:]
         np.testing.assert_allclose(geo.quat_to_rotvec(turn)[:2], 0.0, atol=1e-9)  # about z
         spins.append(geo.quat_to_rotvec(turn)[2])
-        tip = geo.compose(teacher.correct(ATTEMPTED, "orientation").pose, TOOLTIP)
+        tip = geo.compose(teacher.correct(keyframe("orientation")).pose, TOOLTIP)
         assert geo.quat_angle(tip[3:], ideal_tooltip[3:]) < 1e-7  # orientation stays
         shift = geo.relative(ideal_tooltip, tip)[:3]
         np.testing.assert_allclose(shift[[0, 2]], 0.0, atol=1e-9)  # across the surface (y)
@@ -110,3 +125,29 @@ def test_human_profile_has_slack_and_paper_noise():
         paper.position_sigma,
         paper.rotation_sigma,
     )
+
+
+class ConfirmEverything:
+    """A user's teacher: confirms every pose unchanged."""
+
+    def begin(self, session):
+        pass
+
+    def correct(self, keyframe):
+        return Correction(keyframe.attempted, corrected=False)
+
+
+def test_load_teacher_accepts_profiles_objects_and_module_class():
+    assert isinstance(load_teacher("paper"), GeometricTeacher)
+    assert load_teacher(TEACHER_PROFILES["sloppy"]).settings == TEACHER_PROFILES["sloppy"]
+    mine = ConfirmEverything()
+    assert load_teacher(mine) is mine and isinstance(mine, Teacher)
+    assert isinstance(load_teacher("test_teachers:ConfirmEverything"), ConfirmEverything)
+    assert repr(UNDO) == "UNDO"
+
+
+@pytest.mark.parametrize("spec", ["lazy", "no_such_module:Teacher", "test_teachers:OFFSET"])
+def test_load_teacher_names_the_valid_teachers(spec):
+    with pytest.raises(ValueError, match="perfect") as error:
+        load_teacher(spec)
+    assert "module:Class" in str(error.value) or "not a teacher" in str(error.value)

@@ -8,6 +8,11 @@ pair (pose the arm *attempted*, pose *confirmed*) is recorded, and execution res
 the *original* plan - blending from the corrected pose back onto it, so corrections are not
 propagated.  The result is a :class:`~tooltransfer_env.corrections.CorrectionMatrix`.
 
+The oracle drives any :class:`~tooltransfer_env.teachers.Teacher` and does not know which kind
+it has.  A teacher that answers :data:`~tooltransfer_env.teachers.UNDO` takes back its last
+confirmation: the episode is replayed from ``reset`` with the answers kept so far (the
+simulation is deterministic, so the arm is where it was) and the teacher is asked again.
+
 The attempted pose is the plan's pose at the keyframe time (recorded even when the new
 tool cannot reach it).  The confirmed pose is the pose the teacher moved the arm to - the
 attempted pose itself when the teacher confirms without correcting.  It is the teacher's
@@ -21,7 +26,7 @@ measured ``tcp`` was from each confirmed pose.
 
 from __future__ import annotations
 
-from typing import Any
+from dataclasses import dataclass
 
 import gymnasium as gym
 import numpy as np
@@ -34,9 +39,17 @@ from tooltransfer_env.plan import Plan
 from tooltransfer_env.robot.ik import InverseKinematics
 from tooltransfer_env.robot.kinematics import ForwardKinematics
 from tooltransfer_env.robot.trajectory import min_jerk
-from tooltransfer_env.teachers import GeometricTeacher, TeacherSettings, teacher_settings
+from tooltransfer_env.teachers import (
+    UNDO,
+    Correction,
+    Keyframe,
+    Teacher,
+    TeacherSettings,
+    TeachingSession,
+    describe,
+    load_teacher,
+)
 from tooltransfer_env.tools import get as get_tool
-from tooltransfer_env.tools.ground_truth import true_transform
 
 APPROACH_TIME = 1.0
 """Time (s) to move from ``home`` to the plan's first pose."""
@@ -48,6 +61,17 @@ BLEND_TIME = 1.0
 """Longest time (s) over which execution blends from a corrected pose back onto the plan."""
 TEACHER_STREAM = 0x7EAC
 """Mixed into the seed of the teacher's generator, so its draws are independent of reset's."""
+
+
+@dataclass(frozen=True)
+class _Row:
+    """One keyframe's outcome: the attempted and confirmed poses and how they came about."""
+
+    attempted: Array
+    answer: Correction
+    confirmed: Array
+    reachable: bool
+    tracking_error: float
 
 
 def blend(start: Array, end: Array, fraction: float) -> Array:
@@ -64,19 +88,20 @@ class CorrectionOracle(gym.Wrapper):
         env: a ``ToolTransferEnv`` (possibly wrapped) with ``control_mode="ee_pose"``; the
             tool it holds is the replacement tool.
         source_tool: name of the tool the plan was made for (a registered tool).
-        teacher: a profile name (``perfect``, ``paper``, ``sloppy``) or ``TeacherSettings``.
+        teacher: a profile name (:data:`~tooltransfer_env.teachers.TEACHER_PROFILES`),
+            ``TeacherSettings``, a teacher name such as ``"browser"``, ``"module:Class"``, or
+            any object following the :class:`~tooltransfer_env.teachers.Teacher` protocol.
     """
 
     def __init__(
-        self, env: gym.Env, source_tool: str, teacher: str | TeacherSettings = "paper"
+        self, env: gym.Env, source_tool: str, teacher: str | TeacherSettings | Teacher = "paper"
     ) -> None:
         super().__init__(env)
         base = env.unwrapped
         if not isinstance(base, ToolTransferEnv) or base.control_mode != "ee_pose":
             raise ValueError("CorrectionOracle needs a ToolTransferEnv with control_mode='ee_pose'")
         self.source_tool = get_tool(source_tool).name
-        self.settings = teacher_settings(teacher)
-        self.true_offset = true_transform(base.task.name, self.source_tool, base.scene.tool.name)
+        self.teacher = load_teacher(teacher)
         self._ik = InverseKinematics(base.model)
         self._fk = ForwardKinematics(base.model)
 
@@ -90,51 +115,68 @@ class CorrectionOracle(gym.Wrapper):
             raise ValueError(f"collect needs a tooltransfer_env.plan.Plan; got {type(plan)}")
         base = self._base
         teacher_seed = None if seed is None else (seed, TEACHER_STREAM)
-        teacher = GeometricTeacher(
-            self.true_offset,
-            self.settings,
-            np.random.default_rng(teacher_seed),
-            base.scene.tool.tooltip_in_tcp(base.task.name),
+        session = TeachingSession(
+            base, self.source_tool, plan, seed, np.random.default_rng(teacher_seed)
         )
-        self.env.reset(seed=seed)
-        self._move(base.tcp_pose(), plan.poses[0], APPROACH_TIME)
-        rows: dict[str, list[Any]] = {
-            k: [] for k in ("original", "corrected", "mask", "reach", "tracking")
-        }
-        plan_time, resume_from = 0.0, None
-        for keyframe_time, constraint in zip(plan.keyframe_times, plan.constraints, strict=True):
-            self._follow(plan, plan_time, keyframe_time, resume_from)
-            plan_time = float(keyframe_time)
-            attempted = plan.pose_at(plan_time)
-            answer = teacher.correct(attempted, constraint)
-            confirmed, reachable, resume_from = attempted, True, None
-            if answer.corrected:
-                confirmed, reachable = self._reachable(answer.pose)
-                self._move(base.tcp_pose(), confirmed, CORRECTION_TIME)
-                self._hold(confirmed, HOLD_TIME)
-                resume_from = confirmed
-            rows["original"].append(attempted)
-            rows["corrected"].append(confirmed)
-            rows["mask"].append(answer.corrected)
-            rows["reach"].append(reachable)
-            rows["tracking"].append(geo.position_distance(base.tcp_pose(), confirmed))
+        self.teacher.begin(session)
+        rows: list[_Row] = []
+        while len(rows) < len(plan.keyframe_times):
+            rows = self._episode(plan, seed, rows)
         return CorrectionMatrix(
-            np.array(rows["original"]),
-            np.array(rows["corrected"]),
+            np.array([row.attempted for row in rows]),
+            np.array([row.confirmed for row in rows]),
             task=base.task.name,
             source_tool=self.source_tool,
             replacement_tool=base.scene.tool.name,
             keyframe_times=plan.keyframe_times,
-            corrected_mask=np.array(rows["mask"], dtype=bool),
+            corrected_mask=np.array([row.answer.corrected for row in rows], dtype=bool),
             constraints=plan.constraints,
-            reachable=np.array(rows["reach"], dtype=bool),
+            reachable=np.array([row.reachable for row in rows], dtype=bool),
             teacher={
-                "kind": "geometric",
-                **self.settings.to_dict(),
-                "tracking_error_m": [float(e) for e in rows["tracking"]],
+                **describe(self.teacher),
+                "tracking_error_m": [row.tracking_error for row in rows],
+                "keyframe_info": [dict(row.answer.info) for row in rows],
             },
             seed=seed,
         )
+
+    def _episode(self, plan: Plan, seed: int | None, kept: list[_Row]) -> list[_Row]:
+        """One pass from ``reset``: replay the ``kept`` answers, then ask the teacher.
+
+        Returns every row of the plan, or fewer when the teacher undid a confirmation (the
+        rows before the undone one).
+        """
+        base = self._base
+        self.env.reset(seed=seed)
+        self._move(base.tcp_pose(), plan.poses[0], APPROACH_TIME)
+        rows: list[_Row] = []
+        plan_time, resume_from = 0.0, None
+        for index, (keyframe_time, constraint) in enumerate(
+            zip(plan.keyframe_times, plan.constraints, strict=True)
+        ):
+            self._follow(plan, plan_time, keyframe_time, resume_from)
+            plan_time = float(keyframe_time)
+            attempted = plan.pose_at(plan_time)
+            if index < len(kept):
+                answer = kept[index].answer
+            else:
+                answer = self.teacher.correct(Keyframe(index, plan_time, constraint, attempted))
+                if answer is UNDO:
+                    return rows[:-1]
+                if not isinstance(answer, Correction):
+                    raise ValueError(
+                        f"teacher {type(self.teacher).__name__} answered keyframe {index} with "
+                        f"{answer!r}; a teacher returns a Correction or UNDO"
+                    )
+            confirmed, reachable, resume_from = attempted, True, None
+            if answer.corrected:
+                confirmed, reachable = self._reachable(geo.as_pose(answer.pose, "corrected pose"))
+                self._move(base.tcp_pose(), confirmed, CORRECTION_TIME)
+                self._hold(confirmed, HOLD_TIME)
+                resume_from = confirmed
+            error = geo.position_distance(base.tcp_pose(), confirmed)
+            rows.append(_Row(attempted, answer, confirmed, reachable, float(error)))
+        return rows
 
     def _follow(self, plan: Plan, start: float, end: float, resume_from: Array | None) -> None:
         """Step along the plan from time ``start`` to ``end`` (blending from ``resume_from``)."""

@@ -1,7 +1,20 @@
-"""Simulated teachers that correct the gripper pose at a keyframe (paper Sec. 5.2, Eq. 3).
+"""Teachers: whoever corrects the gripper pose at a keyframe (paper Sec. 5.2, Eq. 3).
 
-A teacher sees the EE pose the arm attempted with the replacement tool and returns the pose
-it confirms.  The :class:`GeometricTeacher` knows the tools' true geometry: at a keyframe
+The teacher protocol (:class:`Teacher`) is the one call the correction oracle makes, whoever
+answers - a simulated profile, a user's model of a person (``module:Class``), or a person in a
+browser:
+
+* ``begin(session)`` - a correction episode starts (:class:`TeachingSession`: the paused env,
+  the source tool, the plan, and the seeded generator every random draw must come from);
+* ``correct(keyframe)`` - at each pause (:class:`Keyframe`: index, time, constraint label and
+  the EE pose the arm attempted), return a :class:`Correction` (the confirmed pose, whether
+  the arm was moved) or :data:`UNDO` to take back the previous confirmation (the oracle then
+  replays the episode to that keyframe and asks again).
+
+An optional ``describe()`` returns JSON-ready facts about the teacher, stored with the matrix.
+:func:`load_teacher` resolves a profile name, ``module:Class`` or a teacher object.
+
+The :class:`GeometricTeacher` knows the tools' true geometry: at a keyframe
 that constrains the tooltip it returns the pose that puts the replacement tool's task
 tooltip where the source tool's tooltip was (``attempted ∘ X``, X the true EE-frame tool
 transform); at a free-transit keyframe it confirms the pose unchanged.  Its corrections
@@ -33,14 +46,21 @@ teacher's keyframes a task model that works (18/18 within-task cells score 1.0).
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass, field
+from typing import TYPE_CHECKING, Any, Final, Protocol, runtime_checkable
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from tooltransfer_env import geometry as geo
 from tooltransfer_env.geometry import Array
-from tooltransfer_env.validation import check_choice
+from tooltransfer_env.tools.ground_truth import true_transform
+from tooltransfer_env.validation import check_choice, load_class_instance
+
+if TYPE_CHECKING:
+    from tooltransfer_env.envs.tool_transfer import ToolTransferEnv
+    from tooltransfer_env.plan import Plan
 
 
 @dataclass(frozen=True)
@@ -113,6 +133,50 @@ def teacher_settings(profile: str | TeacherSettings) -> TeacherSettings:
 
 
 @dataclass(frozen=True)
+class Keyframe:
+    """What a teacher is asked at one pause of a correction episode."""
+
+    index: int
+    """Keyframe index in the plan (0-based)."""
+    time: float
+    """Plan time (s) of the keyframe."""
+    constraint: str
+    """What the keyframe constrains (:data:`tooltransfer_env.plan.CONSTRAINTS`)."""
+    attempted: Array
+    """The EE pose the arm attempted with the replacement tool (the plan's pose)."""
+
+
+@dataclass(frozen=True, eq=False)
+class TeachingSession:
+    """What a teacher is told when a correction episode starts.
+
+    The env is paused while the teacher answers; a teacher may read it (the model, the tool,
+    the task objects) or compute on copies of its data, but must not step it.
+    """
+
+    env: ToolTransferEnv
+    """The unwrapped environment; its tool is the replacement tool."""
+    source_tool: str
+    """The tool the plan was demonstrated with."""
+    plan: Plan
+    """The source tool's plan being executed."""
+    seed: int | None
+    """The episode's reset seed."""
+    rng: np.random.Generator
+    """The generator every random draw of the teacher comes from (seeded by the oracle)."""
+
+    @property
+    def task(self) -> str:
+        """The task being corrected."""
+        return self.env.task.name
+
+    @property
+    def replacement_tool(self) -> str:
+        """The tool the arm holds."""
+        return self.env.scene.tool.name
+
+
+@dataclass(frozen=True)
 class Correction:
     """One teacher answer at a keyframe."""
 
@@ -120,41 +184,117 @@ class Correction:
     """The confirmed EE pose."""
     corrected: bool
     """Whether the teacher moved the arm (False: confirmed the attempted pose)."""
-    outlier: bool
-    """Whether this correction was drawn as an outlier."""
+    outlier: bool = False
+    """Whether this correction was drawn as an outlier (simulated teachers)."""
+    info: Mapping[str, Any] = field(default_factory=dict)
+    """JSON-ready facts about this answer (e.g. the seconds a person took), kept per keyframe
+    in the matrix's teacher metadata."""
+
+
+class _Undo:
+    """The type of :data:`UNDO`."""
+
+    def __repr__(self) -> str:
+        return "UNDO"
+
+
+UNDO: Final = _Undo()
+"""A teacher's answer that takes back its previous confirmation."""
+
+
+@runtime_checkable
+class Teacher(Protocol):
+    """Anything that corrects keyframes: ``begin(session)``, then ``correct(keyframe)``."""
+
+    def begin(self, session: TeachingSession) -> None:
+        """Prepare for a correction episode."""
+
+    def correct(self, keyframe: Keyframe) -> Correction | _Undo:
+        """The answer at one keyframe."""
+
+
+BUILTIN_TEACHERS = {"browser": "tooltransfer_env.apps.teach:BrowserTeacher"}
+"""Teachers beyond the simulated profiles, by name → ``module:Class`` (imported on use)."""
+
+
+def teacher_names() -> tuple[str, ...]:
+    """Every name :func:`load_teacher` accepts besides ``module:Class``."""
+    return (*TEACHER_PROFILES, *BUILTIN_TEACHERS)
+
+
+def load_teacher(spec: str | TeacherSettings | Teacher) -> Teacher:
+    """A teacher from a profile name, settings, a built-in name, ``module:Class`` or an object.
+
+    Raises:
+        ValueError: unknown name, unimportable class, or an object without ``begin`` and
+            ``correct``; the message lists the valid names.
+    """
+    if isinstance(spec, TeacherSettings) or (isinstance(spec, str) and spec in TEACHER_PROFILES):
+        return GeometricTeacher(spec)
+    if isinstance(spec, str):
+        valid = f"valid teachers: {', '.join(teacher_names())}, or 'module:Class'"
+        teacher = load_class_instance(BUILTIN_TEACHERS.get(spec, spec), "teacher", valid)
+    else:
+        teacher = spec
+    if not isinstance(teacher, Teacher):
+        raise ValueError(
+            f"{spec!r} is not a teacher: it needs begin(session) and correct(keyframe) methods"
+        )
+    return teacher
+
+
+def describe(teacher: Teacher) -> dict[str, Any]:
+    """What a teacher says about itself (``describe()``), or its class name."""
+    facts = getattr(teacher, "describe", None)
+    return dict(facts()) if callable(facts) else {"kind": type(teacher).__qualname__}
 
 
 class GeometricTeacher:
     """Corrects keyframes with the true tool transform, plus seeded noise and outliers.
 
     Args:
-        true_offset: EE-frame transform X (7-vector pose) of the task, from
-            :func:`tooltransfer_env.tools.ground_truth.true_transform`.
         settings: a profile name from :data:`TEACHER_PROFILES` or :class:`TeacherSettings`.
-        rng: the generator every random draw comes from.
-        tooltip_in_tcp: the replacement tool's task tooltip in the TCP frame (needed for the
-            slack settings, which move the tool about its tooltip; default: the TCP itself).
+
+    ``begin`` reads the true EE-frame transform X of the session's task and tools
+    (:func:`tooltransfer_env.tools.ground_truth.true_transform`) and the replacement tool's
+    task tooltip (the slack settings move the tool about it).
     """
 
-    def __init__(
-        self,
-        true_offset: ArrayLike,
-        settings: str | TeacherSettings,
-        rng: np.random.Generator,
-        tooltip_in_tcp: ArrayLike = geo.IDENTITY_POSE,
+    def __init__(self, settings: str | TeacherSettings = "paper") -> None:
+        self.settings = teacher_settings(settings)
+        self.true_offset = geo.IDENTITY_POSE
+        self.tooltip_in_tcp = geo.IDENTITY_POSE
+        self.rng = np.random.default_rng(0)
+
+    def describe(self) -> dict[str, Any]:
+        """The teacher's kind and settings."""
+        return {"kind": "geometric", **self.settings.to_dict()}
+
+    def begin(self, session: TeachingSession) -> None:
+        """Read the true transform and tooltip of the session's task and tools."""
+        task = session.task
+        self.prepare(
+            true_transform(task, session.source_tool, session.replacement_tool),
+            session.env.scene.tool.tooltip_in_tcp(task),
+            session.rng,
+        )
+
+    def prepare(
+        self, true_offset: ArrayLike, tooltip_in_tcp: ArrayLike, rng: np.random.Generator
     ) -> None:
+        """Set the geometry directly (what ``begin`` reads from a session)."""
         self.true_offset = geo.as_pose(true_offset, "true offset")
         self.tooltip_in_tcp = geo.as_pose(tooltip_in_tcp, "tooltip in TCP frame")
-        self.settings = teacher_settings(settings)
         self.rng = rng
 
     def ideal(self, attempted: ArrayLike) -> Array:
         """The noise-free corrected pose ``attempted ∘ X``."""
         return geo.compose(attempted, self.true_offset)
 
-    def correct(self, attempted: ArrayLike, constraint: str) -> Correction:
+    def correct(self, keyframe: Keyframe) -> Correction:
         """The teacher's answer for a keyframe with the given constraint label."""
-        attempted = geo.as_pose(attempted, "attempted pose")
+        attempted = geo.as_pose(keyframe.attempted, "attempted pose")
+        constraint = keyframe.constraint
         if constraint == "free" and not self.settings.correct_transit:
             return Correction(attempted, corrected=False, outlier=False)
         pose = self._slack(self.ideal(attempted), constraint)

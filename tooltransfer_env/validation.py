@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib
 from collections.abc import Iterable
 
 
@@ -15,3 +16,30 @@ def check_choice(kind: str, value: str, options: Iterable[str]) -> str:
     if value not in options:
         raise ValueError(f"unknown {kind} {value!r}; valid {kind}s: {', '.join(options)}")
     return value
+
+
+def load_class_instance(spec: str, kind: str, valid: str) -> object:
+    """Instantiate the class named ``"module:Class"`` without arguments, for a user plug-in.
+
+    ``kind`` names what is loaded (``"learner"``, ``"teacher"``) and ``valid`` lists the
+    built-in options; both go into every error message.
+
+    Raises:
+        ValueError: not of the form ``module:Class``, unimportable module, missing class, or a
+            class that cannot be built without arguments.
+    """
+    module_name, colon, class_name = spec.partition(":")
+    if not colon or not module_name or not class_name:
+        raise ValueError(f"unknown {kind} {spec!r}; {valid}")
+    try:
+        module = importlib.import_module(module_name)
+    except ImportError as error:
+        raise ValueError(
+            f"cannot import {module_name!r} for {kind} {spec!r}: {error}; {valid}"
+        ) from error
+    if not hasattr(module, class_name):
+        raise ValueError(f"module {module_name!r} has no {class_name!r}; {valid}")
+    try:
+        return getattr(module, class_name)()
+    except TypeError as error:
+        raise ValueError(f"cannot build {spec!r} without arguments: {error}; {valid}") from error
