@@ -120,6 +120,7 @@ SECTIONS: list[str] = [
     "tooltransfer_env.benchmarks.perf_tools:tool_rows",
     "tooltransfer_env.benchmarks.perf_learners:learner_fit_time",
     "tooltransfer_env.benchmarks.perf_oracle:oracle_rows",
+    "tooltransfer_env.benchmarks.perf_oracle:own_plan_execution",
     "tooltransfer_env.benchmarks.perf_envs:env_step_cost",
 ]
 """The sections run, in order; each ``"module:function"`` returns a list of :class:`Row`."""

@@ -2,12 +2,16 @@
 
 Wall time, per task, to collect one correction matrix (paper teacher, replacement tool mug,
 source tool hammer; target ≤ 2 s on one core), to demonstrate and plan a task with its DMP,
-and to execute a plan in an ``ee_pose`` environment - the three costs of a grid cell.
+and to execute a plan in an ``ee_pose`` environment - the three costs of a grid cell; and
+the time to execute each tool's own demonstration plan (median and max over tasks and tools,
+target median ≤ 2 s; the figure tests/test_demos.py used to assert).
 """
 
 from __future__ import annotations
 
 import time
+
+import numpy as np
 
 from tooltransfer_env import tools
 from tooltransfer_env.benchmarks.perf import SEED, Row
@@ -39,3 +43,20 @@ def oracle_rows() -> list[Row]:
             Row("oracle", f"{task}: execute one plan", executed - collected, "s"),
         ]
     return rows
+
+
+def own_plan_execution() -> list[Row]:
+    """Seconds to execute each tool's own DMP plan (tasks × built-in tools, compiled env)."""
+    seconds = []
+    for task in tools.TASKS:
+        for tool in tools.BUILTIN_TOOLS:
+            plan = task_model(demonstrate(task, tool, SEED)).plan()
+            env = ToolTransferEnv(task=task, tool=tool, control_mode="ee_pose")
+            env.reset(seed=SEED)  # compiles the scene outside the timing
+            start = time.perf_counter()
+            execute_plan(env, plan, seed=SEED)
+            seconds.append(time.perf_counter() - start)
+    return [
+        Row("oracle", "own-tool plan execution median", float(np.median(seconds)), "s"),
+        Row("oracle", "own-tool plan execution max", float(np.max(seconds)), "s"),
+    ]

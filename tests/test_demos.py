@@ -1,7 +1,6 @@
 """Demonstrations, their DMP task models, and executing plans: own tool works, others fail."""
 
 import functools
-import time
 
 import mujoco
 import numpy as np
@@ -102,24 +101,19 @@ def test_execute_plan_needs_an_ee_pose_env():
 @pytest.mark.slow
 def test_each_tools_own_demonstration_repeats_the_task():
     """Paper Sec. 5.1: demonstrations were re-recorded until the DMP repeated the task."""
-    table, seconds = {}, []
+    table = {}
     for task in tasks.names():
         for tool in TOOLS:
-            scores = []
-            for seed in SEEDS:
-                start = time.perf_counter()
-                scores.append(
-                    execute_plan(env_of(task, tool), plan_of(task, tool, seed), seed)["performance"]
-                )
-                seconds.append(time.perf_counter() - start)
+            scores = [
+                execute_plan(env_of(task, tool), plan_of(task, tool, seed), seed)["performance"]
+                for seed in SEEDS
+            ]
             table[task, tool] = np.mean(scores)
     print("\nown-tool DMP plan, mean normalized performance over seeds 0-4")
     print(f"{'':8s}" + "".join(f"{tool:>13s}" for tool in TOOLS))
     for task in tasks.names():
         print(f"{task:8s}" + "".join(f"{table[task, tool]:13.2f}" for tool in TOOLS))
-    print(f"execution time: median {np.median(seconds):.2f} s, max {np.max(seconds):.2f} s")
     assert min(table.values()) >= 0.9, table
-    assert np.median(seconds) < 2.0
 
 
 @pytest.mark.slow

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import warnings
 
 import numpy as np
 import pytest
@@ -10,6 +11,7 @@ import trimesh
 
 from tooltransfer_env import geometry, tools
 from tooltransfer_env.tools import designs, meshes, registry
+from tooltransfer_env.tools.asset_check import check_tool
 from tooltransfer_env.tools.metadata import read_metadata
 from tooltransfer_env.tools.tool import check_inertia, same_tool
 
@@ -99,21 +101,15 @@ def test_check_inertia_rejects_unphysical_tensors():
 
 
 def test_committed_metadata_matches_the_designs(tool):
-    """The assets were regenerated after the last design change (no CoACD needed to check)."""
-    design = designs.DESIGNS[tool.name]()
-    np.testing.assert_allclose(tool.grasp, design.grasp, atol=1e-12)
-    assert sorted(tool.tooltips) == sorted(design.tooltips)
-    for name, pose in design.tooltips.items():
-        np.testing.assert_allclose(tool.tooltips[name], pose, atol=1e-12)
-    assert tool.task_tooltips == design.task_tooltips
-    properties = meshes.parts_mass_properties(design.parts)
-    assert tool.mass == pytest.approx(properties.mass, rel=1e-9)
-    np.testing.assert_allclose(tool.inertia, properties.inertia, rtol=1e-6, atol=1e-12)
-    visual = meshes.solid_of(design.parts)
-    assert tool.handle_width == pytest.approx(meshes.width_at_grasp(visual, design.grasp))
-    np.testing.assert_allclose(
-        meshes.read_obj(tool.visual_mesh).vertices, visual.vertices, atol=1e-8
-    )
+    """The assets were regenerated after the last design change (no CoACD needed to check).
+
+    Exact under the versions recorded with the assets; under others the invariants must hold
+    and the differences are shown as a warning (asset_check), never skipped.
+    """
+    result = check_tool(designs.DESIGNS[tool.name](), tool.visual_mesh.parent)
+    assert result.passed, result.report()
+    if not result.exact:
+        warnings.warn(result.report(), stacklevel=1)
 
 
 def test_tool_validation_names_what_is_wrong():

@@ -1,6 +1,16 @@
-"""A wheel built from the repository installs outside the checkout and loads the arm scene."""
+"""A wheel built from the repository installs outside the checkout and loads the arm scene.
+
+The fresh virtualenv gets the wheel alone; its (large) dependencies come from the environment
+running the tests, through a ``.pth`` file that lists that environment's site directories.
+This works the same whether the tests run inside a virtualenv (whose base interpreter has no
+mujoco) or from a system interpreter, and needs no index: the wheel is built with the
+project's own build backend (setuptools, in the ``test`` extra) and installed with ``--no-index``.
+Site directories named in a ``.pth`` file are put on ``sys.path`` without running their own
+``.pth`` files, so an editable install of the checkout there stays invisible.
+"""
 
 import os
+import site
 import subprocess
 import sys
 import venv
@@ -9,6 +19,8 @@ from pathlib import Path
 import pytest
 
 REPO = Path(__file__).resolve().parents[1]
+
+BUILD_WHEEL = "import sys, setuptools.build_meta as backend; backend.build_wheel(sys.argv[1])"
 
 LOAD_SCENE = """
 import pathlib, mujoco, tooltransfer_env
@@ -20,35 +32,41 @@ print("loaded", package.parent, model.nq, model.nu)
 """
 
 
+def _site_directories() -> list[str]:
+    """Where the running interpreter finds installed packages (virtualenv or system)."""
+    directories = site.getsitepackages()
+    if site.ENABLE_USER_SITE:
+        directories.append(site.getusersitepackages())
+    return [directory for directory in directories if Path(directory).is_dir()]
+
+
 @pytest.mark.slow
 def test_wheel_installs_in_fresh_virtualenv_and_loads_arm_scene(tmp_path):
     wheel_dir = tmp_path / "wheel"
+    wheel_dir.mkdir()
     subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "pip",
-            "wheel",
-            "--no-deps",
-            "--no-build-isolation",
-            "-w",
-            str(wheel_dir),
-            str(REPO),
-        ],
+        [sys.executable, "-c", BUILD_WHEEL, str(wheel_dir)],
         check=True,
         capture_output=True,
-        cwd=tmp_path,
+        cwd=REPO,
     )
     (wheel,) = wheel_dir.glob("tooltransfer_env-*.whl")
     env_dir = tmp_path / "venv"
-    # System site-packages provide the (large) dependencies; the package itself must come
-    # from the wheel, which the script checks by its path.
-    venv.EnvBuilder(system_site_packages=True, with_pip=True).create(env_dir)
+    venv.EnvBuilder(with_pip=True).create(env_dir)
     python = env_dir / "bin" / "python"
     subprocess.run(
         [str(python), "-m", "pip", "install", "--no-deps", "--no-index", str(wheel)],
         check=True,
         capture_output=True,
+    )
+    purelib = subprocess.run(
+        [str(python), "-c", "import sysconfig; print(sysconfig.get_path('purelib'))"],
+        check=True,
+        capture_output=True,
+        text=True,
+    ).stdout.strip()
+    (Path(purelib) / "dependencies_of_the_test_run.pth").write_text(
+        "\n".join(_site_directories()) + "\n"
     )
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
     result = subprocess.run(

@@ -1,17 +1,22 @@
 """Regenerate the built-in tools' assets: ``python -m tooltransfer_env.tools.generate``.
 
 For each design in :mod:`tooltransfer_env.tools.designs` this builds the watertight visual
-mesh, its mass properties, and the CoACD convex pieces, and writes ``models/tools/<name>/``.
-The run is deterministic (CoACD is seeded), so rerunning it reproduces the committed files.
-Nothing calls this at import or install time: the outputs are committed.
+mesh, its mass properties, and the CoACD convex pieces, and writes ``models/tools/<name>/``
+with the versions of the generator's dependencies that made them (``tool.json``,
+``generation.versions``).  The run is deterministic (CoACD is seeded): under the recorded
+versions a rerun reproduces the committed files exactly.  ``--check`` regenerates into a
+temporary folder and compares (:mod:`tooltransfer_env.tools.asset_check`): exactly under the
+recorded versions, by invariants under others.  Nothing calls this at import or install time:
+the outputs are committed.
 """
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
-import importlib.metadata
 import json
+import sys
+import tempfile
 import time
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -22,6 +27,7 @@ import trimesh
 
 from tooltransfer_env import assets
 from tooltransfer_env.tools import meshes
+from tooltransfer_env.tools.asset_check import ToolCheck, check_tool, installed_versions
 from tooltransfer_env.tools.designs import DESIGNS, ToolDesign
 from tooltransfer_env.tools.metadata import (
     FORMAT_VERSION,
@@ -100,9 +106,7 @@ def generate_tool(design: ToolDesign, out_dir: Path) -> GenerationReport:
         "visual_volume": float(visual.volume),
         "pieces_union_volume_ratio": decomposition.volume_ratio,
         "materials": {part.material: part.density for part in design.parts},
-        "versions": {
-            pkg: importlib.metadata.version(pkg) for pkg in ("trimesh", "coacd", "manifold3d")
-        },
+        "versions": installed_versions(),
     }
     write_tool_folder(
         out_dir / design.name, design, visual, decomposition.pieces, mass_properties, generation
@@ -124,20 +128,62 @@ def generate(
     ``out_dir`` defaults to the packaged ``models/tools`` folder.
     """
     out_dir = assets.tools_dir() if out_dir is None else Path(out_dir)
-    names = list(DESIGNS) if names is None else [check_choice("tool", n, DESIGNS) for n in names]
-    return [generate_tool(DESIGNS[name](), out_dir) for name in names]
+    return [generate_tool(DESIGNS[name](), out_dir) for name in _tool_names(names)]
+
+
+def _tool_names(names: Sequence[str] | None) -> list[str]:
+    return list(DESIGNS) if names is None else [check_choice("tool", n, DESIGNS) for n in names]
+
+
+def check(names: Sequence[str] | None = None) -> list[ToolCheck]:
+    """Regenerate the named tools (all by default) in a temporary folder; check the committed."""
+    with tempfile.TemporaryDirectory(prefix="tooltransfer-generate-") as scratch:
+        return [
+            check_tool(
+                DESIGNS[report.name](),
+                assets.tools_dir() / report.name,
+                Path(scratch) / report.name,
+            )
+            for report in generate(Path(scratch), names)
+        ]
+
+
+# Exit statuses of --check.
+REPRODUCED, FAILED, NOT_EXACT = 0, 1, 3
+
+EPILOG = f"""\
+--check exits {REPRODUCED} when every tool is reproduced exactly under the recorded versions,
+{NOT_EXACT} when the installed versions differ from the recorded ones and the invariants hold
+(the differences are listed), {FAILED} when anything failed."""
 
 
 def main(argv: Sequence[str] | None = None) -> None:
     """Command-line entry point."""
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(
+        description=__doc__.splitlines()[0],
+        epilog=EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     parser.add_argument(
         "--out", type=Path, default=None, help="output folder (default: models/tools)"
+    )
+    parser.add_argument(
+        "--check",
+        action="store_true",
+        help="regenerate in a temporary folder and compare with the committed assets",
     )
     parser.add_argument(
         "tools", nargs="*", help=f"tools to build (default: all of {', '.join(DESIGNS)})"
     )
     args = parser.parse_args(argv)
+    if args.check:
+        if args.out is not None:
+            parser.error("--check compares with the committed assets; it takes no --out")
+        results = check(args.tools or None)
+        print("\n".join(result.report() for result in results))
+        if not all(result.passed for result in results):
+            sys.exit(FAILED)
+        sys.exit(REPRODUCED if all(result.exact for result in results) else NOT_EXACT)
     for report in generate(args.out, args.tools or None):
         print(
             f"{report.name:12s} {report.pieces:3d} pieces  union/visual volume "

@@ -154,7 +154,7 @@ def decompose(mesh: trimesh.Trimesh, threshold: float, max_pieces: int) -> Decom
     return Decomposition(pieces=pieces, threshold=threshold, volume_ratio=ratio)
 
 
-def _line_hits(mesh: trimesh.Trimesh, origin: np.ndarray, direction: np.ndarray) -> np.ndarray:
+def line_hits(mesh: trimesh.Trimesh, origin: np.ndarray, direction: np.ndarray) -> np.ndarray:
     """Parameters ``t`` where the line ``origin + t·direction`` crosses the mesh's triangles.
 
     Möller–Trumbore over all triangles at once (no spatial index needed for tool meshes).
@@ -182,7 +182,7 @@ def width_at_grasp(mesh: trimesh.Trimesh, grasp: np.ndarray) -> float:
     """
     tcp_in_tool = geometry.inverse(grasp)
     closing = geometry.rotate(tcp_in_tool[3:], [0.0, 1.0, 0.0])
-    hits = _line_hits(mesh, tcp_in_tool[:3], closing)
+    hits = line_hits(mesh, tcp_in_tool[:3], closing)
     before, after = hits[hits <= 0.0], hits[hits > 0.0]
     if before.size == 0 or after.size == 0:
         raise ValueError("the TCP is not inside the mesh: the fingers would close on nothing")
