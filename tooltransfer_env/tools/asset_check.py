@@ -273,11 +273,8 @@ def invariant_violations(
                 f"the collision pieces' union is {ratio:.3f} of the visual volume "
                 f"(allowed 1 ± {meshes.VOLUME_TOLERANCE})"
             )
-        if not _close(generation["pieces_union_volume_ratio"], ratio, rtol=MASS_RTOL, atol=0.0):
-            violations.append(
-                f"recorded pieces_union_volume_ratio {generation['pieces_union_volume_ratio']:.6f}"
-                f" is not the pieces' {ratio:.6f}"
-            )
+        # Equal to the recorded ratio only under the recorded versions: manifold3d releases
+        # compute the union of the same pieces to within about 5e-5 (design_differences).
     return violations + _tooltip_violations(visual, metadata["tooltips"])
 
 
@@ -339,21 +336,32 @@ def design_differences(
 ) -> list[str]:
     """How a tool folder differs from what the installed versions make of its design.
 
-    This is the exact comparison that needs no CoACD: the visual mesh, mass properties and
-    handle width (the collision pieces need a full regeneration, :func:`file_differences`).
+    This is the exact comparison that needs no CoACD: the visual mesh, mass properties, handle
+    width and the pieces' union volume (new pieces need a full regeneration,
+    :func:`file_differences`).
     """
     metadata = read_metadata(folder)
+    generation = metadata["generation"]
     visual = meshes.read_obj(folder / metadata["visual_mesh"])
     differences = list(filter(None, [_mesh_difference(metadata["visual_mesh"], visual, solid)]))
     width = meshes.width_at_grasp(solid, np.asarray(metadata["grasp"], dtype=float))
-    for key, found, wanted in (
-        ("mass", metadata["mass"], properties.mass),
-        ("com", metadata["com"], properties.com),
-        ("inertia", metadata["inertia"], properties.inertia),
-        ("handle_width", metadata["handle_width"], width),
-        ("generation.visual_volume", metadata["generation"]["visual_volume"], solid.volume),
+    pieces = [meshes.read_obj(folder / name) for name in metadata["collision_meshes"]]
+    ratio = meshes.union_volume(pieces) / float(visual.volume) if pieces else np.nan
+    # The pieces' union (rtol 1e-6) was measured before the OBJ files rounded them to 1e-9 m.
+    for key, found, wanted, rtol in (
+        ("mass", metadata["mass"], properties.mass, EXACT_RTOL),
+        ("com", metadata["com"], properties.com, EXACT_RTOL),
+        ("inertia", metadata["inertia"], properties.inertia, EXACT_RTOL),
+        ("handle_width", metadata["handle_width"], width, EXACT_RTOL),
+        ("generation.visual_volume", generation["visual_volume"], solid.volume, EXACT_RTOL),
+        (
+            "generation.pieces_union_volume_ratio",
+            generation["pieces_union_volume_ratio"],
+            ratio,
+            1e-6,
+        ),
     ):
-        if not _close(found, wanted, rtol=EXACT_RTOL, atol=1e-15):
+        if not _close(found, wanted, rtol=rtol, atol=1e-15):
             offset = np.abs(np.asarray(found, dtype=float) - np.asarray(wanted, dtype=float))
             differences.append(
                 f"{METADATA_FILE} {key}: made now it differs by up to {offset.max():.3g} "
