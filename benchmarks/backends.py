@@ -1,84 +1,322 @@
-"""Where the grid's units run: a local process pool (default) or Ray tasks.
+"""Where the grid's units run, supervised: local worker processes (default) or Ray tasks.
 
-Both backends call the same picklable ``run(unit)`` function and yield each unit's records as
-soon as it finishes, so the caller can append them to ``cells.jsonl`` and advance the progress
-bar; only the main process writes files.
+Each unit runs in a worker process (never in the main process, which only writes files) and
+streams its events back: a record per finished cell, and :class:`Guard` events around learner
+code.  The supervisor here turns faults into failed cells instead of a stalled or dead grid:
+
+* learner code (``fit``/``apply``) guarded for longer than ``timeout`` seconds: the worker is
+  killed, the guarded cells fail with ``timed out after ...``, the unit's other cells rerun;
+* a worker that dies (a segfault in native code, ``os._exit``) while guarded: the guarded
+  cells fail with the exit code or signal, the rest rerun; dying elsewhere (collecting
+  corrections, executing a plan) reruns the unit once, then its remaining cells fail;
+* the main process killed (even by SIGKILL): its workers die with it (Linux
+  ``PR_SET_PDEATHSIG``, elsewhere a thread polling the parent's PID within a second).
+
+Records are yielded one cell at a time, as soon as they arrive, so the caller saves every
+finished cell of a unit whatever happens to the rest of it.
 """
 
 from __future__ import annotations
 
+import ctypes
 import multiprocessing
 import os
-from collections.abc import Callable, Iterator, Sequence
-from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
-from typing import Any, TypeVar
+import signal
+import sys
+import threading
+import time
+import traceback
+from collections import deque
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass, field, replace
+from multiprocessing.connection import Connection, wait
+from typing import Any
 
+from tooltransfer_env.benchmarks.pipeline import Guard, UnitJob, failed_records, run_unit
 from tooltransfer_env.validation import check_choice
 
 BACKENDS = ("local", "ray")
 """Execution backends of the benchmark grid."""
+DEFAULT_TIMEOUT = 120.0
+"""Seconds one call of a learner's ``fit`` or ``apply`` may take before its cells fail."""
+UNIT_ATTEMPTS = 2
+"""A unit whose worker dies outside learner code runs at most this often."""
 
-U = TypeVar("U")
 Records = list[dict[str, Any]]
+_PR_SET_PDEATHSIG = 1
+_PARENT_POLL_S = 1.0
 
 
-def run_local(
-    run: Callable[[U], Records], units: Sequence[U], workers: int
-) -> Iterator[tuple[U, Records]]:
-    """Run units in a pool of ``workers`` processes (in this process when ``workers`` is 1)."""
-    if workers <= 1:
-        for unit in units:
-            yield unit, run(unit)
-        return
-    # spawn: workers start clean (no inherited MuJoCo/OpenGL state or threads).
-    context = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
-        pending: dict[Future, U] = {pool.submit(run, unit): unit for unit in units}
-        while pending:
-            done, _ = wait(pending, return_when=FIRST_COMPLETED)
-            for future in done:
-                yield pending.pop(future), future.result()
+@dataclass(frozen=True)
+class _Done:
+    """The unit finished."""
 
 
-def run_ray(
-    run: Callable[[U], Records], units: Sequence[U], workers: int
-) -> Iterator[tuple[U, Records]]:
-    """Run units as Ray tasks on ``$RAY_ADDRESS`` or on a local Ray instance started here."""
+@dataclass(frozen=True)
+class _Raised:
+    """The unit's own pipeline raised (not a learner: those give failed records)."""
+
+    error: str
+
+
+def _events(job: UnitJob) -> Iterator[Any]:
+    """A unit's events, ended by :class:`_Done` or :class:`_Raised` (never an exception)."""
     try:
-        import ray
-    except ImportError as error:
-        raise ValueError(
-            "the ray backend needs Ray: pip install 'tooltransfer_env[ray]'"
-        ) from error
-    started_here = not ray.is_initialized()
-    if started_here:
-        address = os.environ.get("RAY_ADDRESS")
-        if address:
-            ray.init(address=address, log_to_driver=False)
-        else:  # workers import user learners (module:Class) from the driver's directory
-            path = os.pathsep.join([os.getcwd(), *filter(None, [os.environ.get("PYTHONPATH")])])
-            ray.init(
-                num_cpus=max(workers, 1),
-                include_dashboard=False,
-                log_to_driver=False,
-                runtime_env={"env_vars": {"PYTHONPATH": path}},
+        yield from run_unit(job)
+        yield _Done()
+    except Exception:
+        yield _Raised(traceback.format_exc(limit=5))
+
+
+def _die_with_parent(parent_pid: int) -> None:
+    """Make this worker die when the main process does, even if that one is SIGKILLed."""
+    if sys.platform.startswith("linux"):
+        try:
+            ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
+        except (OSError, AttributeError):
+            pass
+
+    def watch() -> None:  # the portable fallback; also covers a parent gone before prctl
+        while os.getppid() == parent_pid:
+            time.sleep(_PARENT_POLL_S)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="parent-watch", daemon=True).start()
+
+
+def _worker(connection: Connection, parent_pid: int) -> None:
+    """A local worker process: run each unit received, stream its events back."""
+    _die_with_parent(parent_pid)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the main process's to handle
+    while True:
+        try:
+            job = connection.recv()
+        except (EOFError, OSError):
+            return
+        if job is None:
+            return
+        for event in _events(job):
+            connection.send(event)
+
+
+def _exit_reason(exitcode: int | None) -> str:
+    if exitcode is not None and exitcode < 0:
+        try:
+            return f"the worker process was killed by {signal.Signals(-exitcode).name}"
+        except ValueError:
+            return f"the worker process was killed by signal {-exitcode}"
+    return f"the worker process died (exit code {exitcode})"
+
+
+@dataclass
+class _Attempt:
+    """One try at running a unit on a worker."""
+
+    job: UnitJob
+    handle: Any
+    guard: Guard | None = None
+    guard_since: float = 0.0
+    saved: set[str] = field(default_factory=set)
+
+
+class _LocalWorkers:
+    """Spawned worker processes, reused across units; a lost one is replaced."""
+
+    def __init__(self) -> None:
+        # spawn: workers start clean (no inherited MuJoCo/OpenGL state or threads).
+        self._context = multiprocessing.get_context("spawn")
+        self._idle: list[tuple[Any, Connection]] = []
+        self._all: list[Any] = []
+
+    def start(self, job: UnitJob) -> tuple[Any, Connection]:
+        while self._idle and not self._idle[-1][0].is_alive():  # died while idle
+            process, _ = self._idle.pop()
+            process.join()
+            self._all.remove(process)
+        if self._idle:
+            process, connection = self._idle.pop()
+        else:
+            connection, child = self._context.Pipe()
+            process = self._context.Process(
+                target=_worker, args=(child, os.getpid()), name="tooltransfer-bench-worker"
             )
+            process.start()
+            child.close()
+            self._all.append(process)
+        connection.send(job)
+        return process, connection
+
+    def wait(self, attempts: Sequence[_Attempt], timeout: float | None) -> None:
+        handles = [a.handle for a in attempts]
+        wait([c for _, c in handles] + [p.sentinel for p, _ in handles], timeout)
+
+    def poll(self, attempt: _Attempt) -> tuple[list[Any], str | None]:
+        process, connection = attempt.handle
+        events = []
+        try:
+            while connection.poll():
+                events.append(connection.recv())
+                if isinstance(events[-1], (_Done, _Raised)):
+                    self._idle.append((process, connection))
+                    return events, None
+        except (EOFError, OSError):
+            pass
+        if process.is_alive():
+            return events, None
+        process.join()
+        self._all.remove(process)
+        return events, _exit_reason(process.exitcode)
+
+    def kill(self, attempt: _Attempt) -> None:
+        process, connection = attempt.handle
+        process.kill()
+        process.join()
+        connection.close()
+        self._all.remove(process)
+
+    def close(self, interrupted: bool) -> None:
+        for _, connection in [] if interrupted else self._idle:
+            try:
+                connection.send(None)  # a clean exit after the last unit
+            except OSError:
+                pass
+        for process in self._all:
+            process.join(timeout=0 if interrupted else 2)
+            if process.is_alive():
+                process.kill()
+                process.join()
+
+
+class _RayTasks:
+    """Units as Ray generator tasks on ``$RAY_ADDRESS`` or a local instance started here."""
+
+    def __init__(self, workers: int) -> None:
+        try:
+            import ray
+        except ImportError as error:
+            raise ValueError(
+                "the ray backend needs Ray: pip install 'tooltransfer_env[ray]'"
+            ) from error
+        self._ray = ray
+        self._started_here = not ray.is_initialized()
+        if self._started_here:
+            address = os.environ.get("RAY_ADDRESS")
+            if address:
+                ray.init(address=address, log_to_driver=False)
+            else:  # workers import user learners (module:Class) from the driver's directory
+                path = [os.getcwd(), *filter(None, [os.environ.get("PYTHONPATH")])]
+                ray.init(
+                    num_cpus=max(workers, 1),
+                    include_dashboard=False,
+                    log_to_driver=False,
+                    runtime_env={"env_vars": {"PYTHONPATH": os.pathsep.join(path)}},
+                )
+        # No retries: a crash is reported as failed cells, like on the local backend.
+        self._remote = ray.remote(num_cpus=1, max_retries=0)(_events)
+
+    def start(self, job: UnitJob) -> Any:
+        return self._remote.remote(job)
+
+    def wait(self, attempts: Sequence[_Attempt], timeout: float | None) -> None:
+        self._ray.wait([a.handle for a in attempts], num_returns=1, timeout=timeout)
+
+    def poll(self, attempt: _Attempt) -> tuple[list[Any], str | None]:
+        events = []
+        while self._ray.wait([attempt.handle], timeout=0)[0]:
+            try:
+                events.append(self._ray.get(next(attempt.handle)))
+            except StopIteration:
+                break
+            except self._ray.exceptions.RayError as error:
+                return events, f"the Ray worker was lost ({type(error).__name__})"
+            if isinstance(events[-1], (_Done, _Raised)):
+                break
+        return events, None
+
+    def kill(self, attempt: _Attempt) -> None:
+        self._ray.cancel(attempt.handle, force=True)
+
+    def close(self, interrupted: bool) -> None:
+        if self._started_here:
+            self._ray.shutdown()
+
+
+def _remaining(attempt: _Attempt) -> list[str]:
+    """Keys of the attempt's cells neither skipped nor saved yet."""
+    skip, saved = attempt.job.skip, attempt.saved
+    return [c.key for c in attempt.job.unit.cells() if c.key not in skip and c.key not in saved]
+
+
+def supervise(
+    workers: _LocalWorkers | _RayTasks, jobs: Sequence[UnitJob], slots: int, timeout: float
+) -> Iterator[Records]:
+    """Run ``jobs`` on ``slots`` workers at once; yield records as cells finish or fail."""
+    queue = deque(jobs)
+    failures: dict[Any, int] = {}
+    running: list[_Attempt] = []
+    interrupted = True
     try:
-        remote = ray.remote(num_cpus=1)(run)
-        pending = {remote.remote(unit): unit for unit in units}
-        while pending:
-            done, _ = ray.wait(list(pending), num_returns=1)
-            for reference in done:
-                yield pending.pop(reference), ray.get(reference)
+        while queue or running:
+            while queue and len(running) < slots:
+                job = queue.popleft()
+                running.append(_Attempt(job, workers.start(job)))
+            guarded = [a.guard_since + timeout for a in running if a.guard is not None]
+            wait_s = max(0.0, min(guarded) - time.monotonic()) if guarded else None
+            workers.wait(running, wait_s)
+            for attempt in list(running):
+                events, lost = workers.poll(attempt)
+                for event in events:
+                    if isinstance(event, Guard):
+                        attempt.guard = event if event.keys else None
+                        attempt.guard_since = time.monotonic()
+                    elif isinstance(event, dict):
+                        attempt.saved.add(event["key"])
+                        yield [event]
+                    elif isinstance(event, _Raised):
+                        reason = f"the unit's pipeline raised:\n{event.error}"
+                        yield failed_records(attempt.job, _remaining(attempt), reason)
+                if events and isinstance(events[-1], (_Done, _Raised)):
+                    running.remove(attempt)
+                    continue
+                if lost is None and attempt.guard is not None:
+                    if time.monotonic() - attempt.guard_since > timeout:
+                        workers.kill(attempt)
+                        lost = f"timed out after {timeout:g} s (--timeout)"
+                if lost is not None:
+                    running.remove(attempt)
+                    yield from _recover(attempt, lost, queue, failures)
+        interrupted = False
     finally:
-        if started_here:
-            ray.shutdown()
+        for attempt in running:
+            workers.kill(attempt)
+        workers.close(interrupted)
+
+
+def _recover(
+    attempt: _Attempt, reason: str, queue: deque[UnitJob], failures: dict[Any, int]
+) -> Iterator[Records]:
+    """Fail what the lost worker was guarding (or retry the unit once); requeue the rest."""
+    job = attempt.job
+    if attempt.guard is not None:
+        blamed = [key for key in attempt.guard.keys if key not in attempt.saved]
+        yield failed_records(job, blamed, f"{reason} in {attempt.guard.what}")
+        attempt.saved.update(blamed)
+    else:
+        failures[job.unit] = failures.get(job.unit, 0) + 1
+        if failures[job.unit] >= UNIT_ATTEMPTS:
+            message = f"{reason} outside learner code, {UNIT_ATTEMPTS} times; cell not run"
+            yield failed_records(job, _remaining(attempt), message)
+            return
+    if _remaining(attempt):
+        queue.appendleft(replace(job, skip=job.skip | frozenset(attempt.saved)))
 
 
 def run_units(
-    backend: str, run: Callable[[U], Records], units: Sequence[U], workers: int
-) -> Iterator[tuple[U, Records]]:
-    """Dispatch to the named backend."""
+    backend: str, jobs: Sequence[UnitJob], workers: int, timeout: float = DEFAULT_TIMEOUT
+) -> Iterator[Records]:
+    """Run ``jobs`` on the named backend with ``workers`` at once; yield records as they come."""
     check_choice("backend", backend, BACKENDS)
-    runner = run_local if backend == "local" else run_ray
-    return runner(run, units, workers)
+    if not jobs:
+        return iter(())
+    pool = _LocalWorkers() if backend == "local" else _RayTasks(workers)
+    return supervise(pool, jobs, workers, timeout)

@@ -6,6 +6,10 @@ cell to ``OUT/cells.jsonl``; rerunning the same command skips finished cells.  A
 writes ``OUT/report.md`` / ``report.csv`` (the paper's Figs. 8 and 10 beside ours) and PNG
 plots, and prints the report.
 
+A learner that hangs (``--timeout``) or kills its worker fails its own cells only (see
+:mod:`~tooltransfer_env.benchmarks.backends`); one run at a time writes into an ``--out``
+directory (a lock file); Ctrl-C stops within seconds and says what was saved.
+
 Examples::
 
     tooltransfer-bench                                  # the full paper grid, seed 0
@@ -17,6 +21,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import re
 import sys
 import time
 from importlib import metadata
@@ -29,11 +34,11 @@ from tqdm import tqdm
 
 from tooltransfer_env import tasks, tools
 from tooltransfer_env.baselines import load_learner
-from tooltransfer_env.benchmarks.backends import BACKENDS, run_units
+from tooltransfer_env.benchmarks.backends import BACKENDS, DEFAULT_TIMEOUT, run_units
 from tooltransfer_env.benchmarks.cells import PROTOCOLS, make_units
-from tooltransfer_env.benchmarks.pipeline import UnitJob, import_modules, run_unit
-from tooltransfer_env.benchmarks.report import markdown_report, write_report
-from tooltransfer_env.benchmarks.storage import ResultsDir
+from tooltransfer_env.benchmarks.pipeline import UnitJob, import_modules
+from tooltransfer_env.benchmarks.report import markdown_report, unique_cells, write_report
+from tooltransfer_env.benchmarks.storage import ResultsDir, exclusive
 from tooltransfer_env.teachers import TEACHER_PROFILES, teacher_settings
 from tooltransfer_env.validation import check_choice
 
@@ -41,8 +46,32 @@ DEFAULT_LEARNERS = ("no-tf", "linear", "rotation", "best-fit", "rigid-offset", "
 """Learners run when ``--learners`` is not given."""
 
 
+FILE_NAME_SAFE = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]*")
+"""Task and tool names become parts of file names (the saved correction matrices)."""
+
+
 def _names(text: str) -> tuple[str, ...]:
-    return tuple(part.strip() for part in text.split(",") if part.strip())
+    """A comma-separated list: at least one name, each once."""
+    names = [part.strip() for part in text.split(",") if part.strip()]
+    if not names:
+        raise argparse.ArgumentTypeError(f"needs at least one name; got {text!r}")
+    repeated = sorted({name for name in names if names.count(name) > 1})
+    if repeated:
+        raise argparse.ArgumentTypeError(
+            f"lists {', '.join(repeated)} more than once (each would be run and counted "
+            "twice); give each once"
+        )
+    return tuple(names)
+
+
+def _timeout(text: str) -> float:
+    try:
+        seconds = float(text)
+    except ValueError:
+        seconds = float("nan")
+    if not seconds > 0 or seconds == float("inf"):
+        raise argparse.ArgumentTypeError(f"must be a number of seconds > 0; got {text!r}")
+    return seconds
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
@@ -64,7 +93,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         help="comma-separated built-in names or module:Class "
         f"(default: {','.join(DEFAULT_LEARNERS)})",
     )
-    parser.add_argument("--seeds", type=_names, default=("0",), help="comma-separated (default 0)")
+    parser.add_argument(
+        "--seeds", type=_names, default=("0",), help="comma-separated integers >= 0 (default 0)"
+    )
     parser.add_argument(
         "--teacher",
         default="paper",
@@ -100,6 +131,13 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         help="local process pool or Ray tasks (RAY_ADDRESS or a local instance)",
     )
     parser.add_argument(
+        "--timeout",
+        type=_timeout,
+        default=DEFAULT_TIMEOUT,
+        help="seconds one call of a learner's fit() or apply() may take; its cells fail after "
+        f"that and the grid goes on (default: {DEFAULT_TIMEOUT:g})",
+    )
+    parser.add_argument(
         "--out",
         type=Path,
         default=Path("results/grid"),
@@ -124,6 +162,12 @@ def configuration(args: argparse.Namespace) -> dict[str, Any]:
         check_choice("task", task, tasks.names())
     for tool in (*args.sources, *args.replacements):
         tools.get(tool)
+        if not FILE_NAME_SAFE.fullmatch(tool):
+            raise ValueError(
+                f"tool name {tool!r} cannot be part of a file name (the grid saves "
+                "corrections/<task>_<source>_<replacement>_seed<N>.npz); use letters, digits, "
+                "'.', '_' and '-' only"
+            )
     for learner in args.learners:
         load_learner(learner)
     teacher_settings(args.teacher)
@@ -131,6 +175,10 @@ def configuration(args: argparse.Namespace) -> dict[str, Any]:
         seeds = [int(seed) for seed in args.seeds]
     except ValueError as error:
         raise ValueError(f"seeds must be integers; got {','.join(args.seeds)}") from error
+    if min(seeds) < 0:
+        raise ValueError(f"seeds must be integers >= 0; got {','.join(args.seeds)}")
+    if len(set(seeds)) < len(seeds):
+        raise ValueError(f"--seeds lists a seed more than once; got {','.join(args.seeds)}")
     if args.workers < 1:
         raise ValueError(f"--workers must be >= 1; got {args.workers}")
     return {
@@ -151,9 +199,25 @@ def configuration(args: argparse.Namespace) -> dict[str, Any]:
     }
 
 
+class Interrupted(KeyboardInterrupt):
+    """Ctrl-C during a run; the message says what was saved."""
+
+
 def run(args: argparse.Namespace) -> Path:
-    """Run (or finish) the grid described by ``args``; return the report's path."""
+    """Run (or finish) the grid described by ``args``; return the report's path.
+
+    Raises:
+        ValueError: bad options, or ``--out`` in use by another run, made for another
+            configuration, or not writable - all before any work.
+        KeyboardInterrupt: on Ctrl-C, after the workers are stopped; every finished cell is
+            saved (``main`` turns it into a one-line summary).
+    """
     config = configuration(args)
+    with exclusive(args.out):
+        return _run(args, config)
+
+
+def _run(args: argparse.Namespace, config: dict[str, Any]) -> Path:
     results = ResultsDir(args.out, config)
     units = make_units(
         args.protocol,
@@ -180,20 +244,32 @@ def run(args: argparse.Namespace) -> Path:
     remaining = sum(1 for job in jobs for cell in job.unit.cells() if cell.key not in finished)
     print(
         f"{total} cells, {total - remaining} already finished, {remaining} to run "
-        f"in {len(jobs)} units on {args.workers} {args.backend} worker(s) → {results.path}"
+        f"in {len(jobs)} units on {args.workers} {args.backend} worker(s) → {results.path}",
+        flush=True,
     )
     start = time.perf_counter()
-    with tqdm(total=remaining, unit="cell", file=sys.stderr) as progress:
-        for _, records in run_units(args.backend, run_unit, jobs, args.workers):
-            results.append(records)
-            progress.update(len(records))
+    saved = 0
+    try:
+        with tqdm(total=remaining, unit="cell", file=sys.stderr) as progress:
+            for records in run_units(args.backend, jobs, args.workers, args.timeout):
+                results.append(records)
+                saved += len(records)
+                progress.update(len(records))
+    except KeyboardInterrupt:
+        raise Interrupted(
+            f"interrupted: {saved} cell(s) saved by this run, {total - remaining + saved} of "
+            f"{total} in {results.cells_path}; rerun the same command to run the other "
+            f"{remaining - saved}"
+        ) from None
     elapsed = time.perf_counter() - start
     records = results.records()
     report = write_report(records, results.path)
     print(markdown_report(records))
+    cells, duplicates = unique_cells(records)
+    twice = f" ({duplicates} duplicate record(s) ignored)" if duplicates else ""
     print(
-        f"{len(records)} cells in {results.cells_path}; ran {remaining} in {elapsed:.0f} s; "
-        f"report {report}"
+        f"{len(cells)} cells in {results.cells_path}{twice}; ran {remaining} in "
+        f"{elapsed:.0f} s; report {report}"
     )
     return report
 
@@ -211,6 +287,10 @@ def main(argv: list[str] | None = None) -> None:
         run(args)
     except ValueError as error:
         sys.exit(f"tooltransfer-bench: error: {error}")
+    except KeyboardInterrupt as interrupt:  # no traceback: say what was saved
+        message = str(interrupt) if isinstance(interrupt, Interrupted) else "interrupted"
+        print(f"\ntooltransfer-bench: {message}", file=sys.stderr)
+        sys.exit(130)
 
 
 if __name__ == "__main__":

@@ -1,8 +1,9 @@
 """Tables and plots of a benchmark run, beside the paper's numbers (Figs. 7-10).
 
 Reads the records of ``cells.jsonl`` and writes ``report.md``, ``report.csv`` and PNG plots
-into the results directory.  A failed cell (its learner raised) counts as performance 0 and
-is listed in the report.
+into the results directory.  A failed cell (its learner raised, hung or returned no
+transform) counts as performance 0 and is listed in the report.  A cell is counted once: a
+record whose key was seen before is dropped (the first one counts), and the report says so.
 """
 
 from __future__ import annotations
@@ -61,6 +62,14 @@ SUBSETS = {
 """Report subsets: title and record filter."""
 
 
+def unique_cells(records: Sequence[dict[str, Any]]) -> tuple[list[dict[str, Any]], int]:
+    """The first record of each cell key, in order, and how many duplicates were dropped."""
+    first: dict[str, dict[str, Any]] = {}
+    for record in records:
+        first.setdefault(record["key"], record)
+    return list(first.values()), len(records) - len(first)
+
+
 def performance(record: dict[str, Any]) -> float:
     """A record's normalized performance; a failed cell counts as 0."""
     return float(record["performance"]) if record.get("status") == "ok" else 0.0
@@ -73,6 +82,7 @@ def _ordered(values: Sequence[str], preferred: Sequence[str]) -> list[str]:
 def mean_table(records: list[dict[str, Any]], subset: str) -> dict[str, dict[str, tuple]]:
     """``{replacement: {learner: (mean, n)}}`` over the records of a subset."""
     keep = SUBSETS[subset][1]
+    records, _ = unique_cells(records)
     groups: dict[tuple[str, str], list[float]] = defaultdict(list)
     for record in records:
         if keep(record):
@@ -86,7 +96,7 @@ def mean_table(records: list[dict[str, Any]], subset: str) -> dict[str, dict[str
 def threshold_shares(records: list[dict[str, Any]]) -> dict[str, list[float]]:
     """Per learner, the share of within-task cells at or above each threshold (Fig. 8)."""
     by_learner: dict[str, list[float]] = defaultdict(list)
-    for record in records:
+    for record in unique_cells(records)[0]:
         if record["within"]:
             by_learner[record["learner"]].append(performance(record))
     return {
@@ -101,9 +111,17 @@ def _fmt(value: float | None) -> str:
 
 def markdown_report(records: list[dict[str, Any]], title: str = "Benchmark report") -> str:
     """The report as Markdown: Fig. 10 a/b/c mean tables and the Fig. 8 threshold table."""
+    records, duplicates = unique_cells(records)
     learners = _ordered({r["learner"] for r in records}, [*PAPER_LEARNERS, "rigid-offset"])
     tools = _ordered({r["replacement_tool"] for r in records}, list(PAPER_TOOLS))
     lines = [f"# {title}", "", "Each cell: ours (paper). Performance is normalized to 0..1.", ""]
+    if duplicates:
+        lines += [
+            f"**{duplicates} duplicate record(s) ignored**: cells.jsonl held {duplicates} "
+            "record(s) of cells already recorded (same key); each cell counts once, its "
+            "first record.",
+            "",
+        ]
     for subset, (heading, _) in SUBSETS.items():
         table = mean_table(records, subset)
         if not table:
@@ -240,6 +258,7 @@ def write_report(records: list[dict[str, Any]], directory: Path) -> Path:
     directory = Path(directory)
     markdown = directory / "report.md"
     markdown.write_text(markdown_report(records))
+    records, _ = unique_cells(records)
     write_csv(records, directory / "report.csv")
     for within, name in ((True, "within_distribution.png"), (False, "across_distribution.png")):
         if any(r["within"] == within for r in records):

@@ -3,20 +3,63 @@
 ``cells.jsonl`` is appended and flushed (and fsynced) as each cell finishes, so a killed
 run loses at most the cells in flight; a rerun reads the finished keys and skips them.  A
 line cut short by a kill is ignored on reading and the file is repaired before appending.
-A directory made for a different configuration is refused before any work starts.
+A directory made for a different configuration, an unwritable ``cells.jsonl`` and a
+directory another run is writing into (:func:`exclusive`) are refused before any work
+starts; a corrupt ``config.json`` or ``cells.jsonl`` line is an error naming file and line.
 """
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import json
+import math
 import os
-from collections.abc import Iterable
+from collections.abc import Iterable, Iterator
 from pathlib import Path
 from typing import Any
 
 CONFIG_FILE = "config.json"
 CELLS_FILE = "cells.jsonl"
 CORRECTIONS_DIR = "corrections"
+LOCK_FILE = "run.lock"
+"""Held (``flock``) by the run writing into the directory; holds that run's PID."""
+
+
+@contextlib.contextmanager
+def exclusive(path: str | os.PathLike[str]) -> Iterator[None]:
+    """Hold the lock of results directory ``path`` (created if missing) for one run.
+
+    A second run into the same directory is refused, naming the first one's PID.  The kernel
+    releases the lock when its process dies, however it dies, so a killed run never blocks
+    the rerun.
+
+    Raises:
+        ValueError: another process holds the lock, or the directory cannot be created.
+    """
+    path = Path(path)
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        handle = open(path / LOCK_FILE, "a+")  # held open (and locked) for the whole run
+    except OSError as error:
+        raise ValueError(f"cannot create results directory {path}: {error}") from error
+    with handle:
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            handle.seek(0)
+            holder = handle.read().strip() or "unknown"
+            raise ValueError(
+                f"another tooltransfer-bench run (PID {holder}) is writing into {path}; "
+                "wait for it to finish or use another --out directory"
+            ) from None
+        handle.truncate(0)
+        handle.write(f"{os.getpid()}\n")
+        handle.flush()
+        try:
+            yield
+        finally:
+            handle.truncate(0)
 
 
 class ResultsDir:
@@ -39,6 +82,14 @@ class ResultsDir:
             raise ValueError(f"results directory {self.path} is not writable")
         self._check_config()
         self._repair_tail()
+        try:  # before any work: a cell finished but not savable would be lost
+            with open(self.cells_path, "a", encoding="utf-8"):
+                pass
+        except OSError as error:
+            raise ValueError(
+                f"cannot write {self.cells_path}: {error}; fix its permissions or use "
+                "another --out directory"
+            ) from error
 
     @property
     def cells_path(self) -> Path:
@@ -52,7 +103,15 @@ class ResultsDir:
     def _check_config(self) -> None:
         config_path = self.path / CONFIG_FILE
         if config_path.exists():
-            stored = json.loads(config_path.read_text())
+            try:
+                stored = json.loads(config_path.read_bytes().decode("utf-8"))
+            except (UnicodeDecodeError, json.JSONDecodeError) as error:
+                raise ValueError(
+                    f"{config_path} is corrupt ({_where(error)}); delete the directory "
+                    "or use another --out"
+                ) from error
+            if not isinstance(stored, dict):
+                raise ValueError(f"{config_path} is not a configuration (a JSON object)")
             if stored != self.config:
                 changed = sorted(
                     key
@@ -81,20 +140,30 @@ class ResultsDir:
                 os.fsync(handle.fileno())
 
     def records(self) -> list[dict[str, Any]]:
-        """Every finished cell's record, in file order (unreadable lines skipped)."""
+        """Every finished cell's record, in file order.
+
+        Raises:
+            ValueError: a line that is not a cell record (not UTF-8, not JSON, no key, a
+                performance that is not a number); the message names file and line.
+        """
         if not self.cells_path.exists():
             return []
         records = []
-        for line in self.cells_path.read_text().splitlines():
-            try:
-                records.append(json.loads(line))
-            except json.JSONDecodeError:
+        for number, line in enumerate(self.cells_path.read_bytes().splitlines(), start=1):
+            if not line.strip():
                 continue
+            try:
+                records.append(_parse_record(line))
+            except ValueError as error:
+                raise ValueError(
+                    f"{self.cells_path} line {number} is not a cell record: {error}; fix or "
+                    "delete that line (a rerun then runs the cell again)"
+                ) from error
         return records
 
     def finished_keys(self) -> set[str]:
         """Keys of the cells already in ``cells.jsonl``."""
-        return {record["key"] for record in self.records() if "key" in record}
+        return {record["key"] for record in self.records()}
 
     def append(self, records: Iterable[dict[str, Any]]) -> None:
         """Append records as JSON lines, flushed and fsynced before returning."""
@@ -105,3 +174,27 @@ class ResultsDir:
             handle.write(lines)
             handle.flush()
             os.fsync(handle.fileno())
+
+
+def _where(error: ValueError) -> str:
+    if isinstance(error, json.JSONDecodeError):
+        return f"invalid JSON at line {error.lineno} column {error.colno}: {error.msg}"
+    if isinstance(error, UnicodeDecodeError):
+        return f"invalid UTF-8 at byte {error.start}"
+    return str(error)
+
+
+def _parse_record(line: bytes) -> dict[str, Any]:
+    """One ``cells.jsonl`` line as a record; ``ValueError`` says what is wrong with it."""
+    try:
+        record = json.loads(line.decode("utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError) as error:
+        raise ValueError(_where(error)) from error
+    if not isinstance(record, dict) or not isinstance(record.get("key"), str):
+        raise ValueError("not a JSON object with a string 'key'")
+    if "performance" in record:
+        value = record["performance"]
+        number = isinstance(value, (int, float)) and not isinstance(value, bool)
+        if not number or not math.isfinite(value):
+            raise ValueError(f"performance must be a finite number; got {value!r}")
+    return record

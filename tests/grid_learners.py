@@ -28,3 +28,57 @@ class BareTransform:
                 return RigidOffsetTransform(offset).apply(poses)
 
         return Shift()
+
+
+class ForgotReturn:
+    """A learner whose fit forgets its ``return`` (gives None)."""
+
+    def fit(self, corrections):
+        RigidOffsetTransform(RigidOffsetTransform.offsets(corrections)[-1])
+
+
+class NotATransform:
+    """A learner whose fit returns an array instead of a transform."""
+
+    def fit(self, corrections):
+        return RigidOffsetTransform.offsets(corrections)[-1]
+
+
+class NaNPoses:
+    """A learner whose transform's apply gives NaN poses."""
+
+    def fit(self, corrections):
+        class Broken:
+            def apply(self, poses):
+                return poses * float("nan")
+
+        return Broken()
+
+
+class Hangs:
+    """A learner whose fit never returns (stands in for a deadlock)."""
+
+    def fit(self, corrections):
+        import time
+
+        while True:
+            time.sleep(1)
+
+
+class KillsWorker:
+    """A learner whose fit kills its process (stands in for a segfault in native code)."""
+
+    def fit(self, corrections):
+        import os
+
+        os._exit(3)
+
+
+class Slow:
+    """A correct learner that takes its time (gives a Ctrl-C or kill something to land on)."""
+
+    def fit(self, corrections):
+        import time
+
+        time.sleep(3)
+        return RigidOffsetTransform(RigidOffsetTransform.offsets(corrections)[-1])

@@ -228,13 +228,22 @@ class CorrectionMatrix:
         path = Path(path)
         if not path.is_file():
             raise FileNotFoundError(f"no correction-matrix file at {path}")
+        unreadable = f"{path} is not a readable correction-matrix file (truncated or corrupt?)"
         try:
-            with np.load(path, allow_pickle=False) as archive:
+            loaded = np.load(path, allow_pickle=False)
+        except (zipfile.BadZipFile, EOFError, OSError, ValueError) as error:
+            raise ValueError(f"{unreadable}: {error}") from error
+        if not isinstance(loaded, np.lib.npyio.NpzFile):
+            raise ValueError(
+                f"{path} holds one array of shape {np.shape(loaded)} (a .npy file), not a "
+                "correction matrix, which is the .npz that CorrectionMatrix.save writes; for "
+                "(K, 7) arrays of poses, build CorrectionMatrix(original, corrected, ...)"
+            )
+        try:
+            with loaded as archive:
                 arrays = {name: archive[name] for name in archive.files}
         except (zipfile.BadZipFile, EOFError, OSError, ValueError, KeyError) as error:
-            raise ValueError(
-                f"{path} is not a readable correction-matrix file (truncated or corrupt?): {error}"
-            ) from error
+            raise ValueError(f"{unreadable}: {error}") from error
         try:
             header = json.loads(str(arrays.pop("metadata")))
             if header.pop("format") != FILE_FORMAT or header.pop("version") != FILE_VERSION:

@@ -3,18 +3,23 @@
 * ``ToolTransfer/Hook-v0``, ``ToolTransfer/Sweep-v0``, ``ToolTransfer/Hammer-v0``: one per task;
   the tool is the ``tool=`` keyword (any registered tool, user tools included).
 * ``ToolTransfer/<Task>-<Tool>-v0`` for every task and built-in tool, e.g.
-  ``ToolTransfer/Sweep-Mug-v0``, ``ToolTransfer/Hook-Scrub-Brush-v0``.
+  ``ToolTransfer/Sweep-Mug-v0``, ``ToolTransfer/Hook-Scrub-Brush-v0``; the id fixes the tool,
+  so ``tool=`` with another tool is an error (use the task's id for that).
 """
 
 from __future__ import annotations
 
+from typing import Any
+
 from gymnasium.envs.registration import register
 
+from tooltransfer_env.envs.tool_transfer import ToolTransferEnv
 from tooltransfer_env.tasks import TASK_TYPES
 from tooltransfer_env.tools import REPLACEMENT_TOOLS, SOURCE_TOOLS
 
 NAMESPACE = "ToolTransfer"
 ENTRY_POINT = "tooltransfer_env.envs.tool_transfer:ToolTransferEnv"
+TASK_TOOL_ENTRY_POINT = "tooltransfer_env.envs.registration:make_task_tool_env"
 VERSION = 0
 
 
@@ -26,6 +31,21 @@ def env_id(task: str, tool: str | None = None) -> str:
     """The id of ``task``, or of a task-tool pair, e.g. ``ToolTransfer/Hook-Mug-v0``."""
     name = _title(task) if tool is None else f"{_title(task)}-{_title(tool)}"
     return f"{NAMESPACE}/{name}-v{VERSION}"
+
+
+def make_task_tool_env(*, id_tool: str, **kwargs: Any) -> Any:
+    """The env of a task-tool id: ``tool=`` may repeat the id's tool, never replace it."""
+    tool = kwargs.setdefault("tool", id_tool)
+    if tool != id_tool:
+        task = kwargs.get("task", "")
+        raise ValueError(
+            f"{env_id(task, id_tool)} fixes the tool to {id_tool!r}; got tool={tool!r}. "
+            f"For another tool use {env_id(task)} with tool={tool!r}"
+        )
+    return ToolTransferEnv(**kwargs)
+
+
+make_task_tool_env.metadata = ToolTransferEnv.metadata  # type: ignore[attr-defined]
 
 
 def _register_all() -> tuple[str, ...]:
@@ -42,9 +62,9 @@ def _register_all() -> tuple[str, ...]:
             ids.append(env_id(task, tool))
             register(
                 ids[-1],
-                entry_point=ENTRY_POINT,
+                entry_point=TASK_TOOL_ENTRY_POINT,
                 max_episode_steps=task_type.default_episode_steps,
-                kwargs={"task": task, "tool": tool},
+                kwargs={"task": task, "tool": tool, "id_tool": tool},
             )
     return tuple(ids)
 

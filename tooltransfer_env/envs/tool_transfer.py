@@ -3,7 +3,11 @@
 from __future__ import annotations
 
 import copy
+import functools
 import math
+import os
+import subprocess
+import sys
 from typing import Any
 
 import gymnasium as gym
@@ -12,7 +16,7 @@ import numpy as np
 from gymnasium import spaces
 
 from tooltransfer_env import scene as scenes
-from tooltransfer_env import tasks
+from tooltransfer_env import tasks, tools
 from tooltransfer_env.geometry import Array
 from tooltransfer_env.robot.kinematics import pose_by_id
 from tooltransfer_env.robot.tracking import TrackingIK
@@ -25,6 +29,8 @@ RENDER_MODES = ("human", "rgb_array", "depth_array")
 
 DEFAULT_FRAME_SKIP = 10
 """Physics steps (2 ms each) per env step by default: 50 Hz control."""
+MAX_FRAME_SKIP = 1000
+"""At most this many physics steps (2 s) per env step: beyond it one step would crawl."""
 DELTA_POSITION = 0.01
 """TCP target translation (m) per step of a full-scale ``ee_delta`` action."""
 DELTA_ROTATION = 0.05
@@ -37,6 +43,83 @@ CONTINUOUS_JOINT_SPAN = np.pi
 """``joint`` mode: a continuous joint's target range is ``home ± CONTINUOUS_JOINT_SPAN``."""
 _ARM_JOINTS = 7
 _MIN_QUAT_NORM = 1e-6
+
+
+class RenderError(RuntimeError):
+    """Rendering needs an OpenGL context (a display, or ``MUJOCO_GL=egl``) this process lacks."""
+
+
+_HEADLESS_HINT = (
+    "headless, set MUJOCO_GL=egl in the environment before Python starts (mujoco reads it "
+    "on import), e.g. `MUJOCO_GL=egl python ...`, and use render_mode='rgb_array'"
+)
+
+
+def _given(value: Any) -> str:
+    return f"{value!r} ({type(value).__name__})"
+
+
+def _check_int(name: str, value: Any, low: int, high: int | None, extra: str = "") -> None:
+    is_int = isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_))
+    if not is_int or value < low or (high is not None and value > high):
+        bounds = f">= {low}" if high is None else f"in [{low}, {high}]"
+        raise ValueError(
+            f"{name} must be an integer {bounds}{' ' + extra if extra else ''}; got {_given(value)}"
+        )
+
+
+def _check_bool(name: str, value: Any) -> None:
+    if not isinstance(value, (bool, np.bool_)):
+        raise ValueError(f"{name} must be True or False; got {_given(value)}")
+
+
+def _has_display() -> bool:
+    return not sys.platform.startswith("linux") or bool(
+        os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
+    )
+
+
+@functools.cache
+def _glfw_works() -> bool:
+    """Whether GLFW can open a window here; asked in a child process.
+
+    GLFW failing inside MuJoCo's viewer ends the process instead of raising.
+    """
+    probe = "import glfw, sys; sys.exit(0 if glfw.init() else 1)"
+    try:
+        return (
+            subprocess.run(
+                [sys.executable, "-c", probe], capture_output=True, timeout=30
+            ).returncode
+            == 0
+        )
+    except (OSError, subprocess.TimeoutExpired):
+        return False
+
+
+def check_rendering(render_mode: str | None, obs_mode: str) -> None:
+    """Raise :class:`RenderError` if these modes need an OpenGL context this process lacks.
+
+    Checked before any context is made: without a display, MuJoCo's GLFW backend fails with
+    a ``FatalError`` that does not say what to do, and its viewer ends the process.
+    """
+    if render_mode == "human" and not (_has_display() and _glfw_works()):
+        raise RenderError(
+            "render_mode='human' opens a MuJoCo viewer window, but there is no usable display "
+            f"(DISPLAY={os.environ.get('DISPLAY', '')!r}); {_HEADLESS_HINT}"
+        )
+    offscreen = obs_mode != "state" or render_mode in ("rgb_array", "depth_array")
+    context = getattr(mujoco, "GLContext", None)
+    if offscreen and context is None:
+        raise RenderError(
+            f"mujoco was imported with rendering disabled "
+            f"(MUJOCO_GL={os.environ.get('MUJOCO_GL')!r}); {_HEADLESS_HINT}"
+        )
+    if offscreen and context.__module__.endswith("glfw") and not _has_display():
+        raise RenderError(
+            f"obs_mode={obs_mode!r} / render_mode={render_mode!r} render images, but "
+            "MUJOCO_GL is not set and there is no display for its default (GLFW); " + _HEADLESS_HINT
+        )
 
 
 class ToolTransferEnv(gym.Env):
@@ -139,15 +222,23 @@ class ToolTransferEnv(gym.Env):
       (metres); headless with ``MUJOCO_GL=egl``.
     - ``camera``: name of a camera of the scene (default ``"workspace"``).
     - ``width``, ``height``: image size (pixels, at most ``scene.MAX_RENDER_SIZE``).
-    - ``frame_skip``: physics steps (2 ms each) per env step; default 10 → 50 Hz control.
-    - ``randomize``: seeded object placement noise at reset (default true).
+    - ``frame_skip``: physics steps (2 ms each) per env step, 1..``MAX_FRAME_SKIP`` (1000);
+      default 10 → 50 Hz control.
+    - ``randomize``: seeded object placement noise at reset (default true); a bool.
     - ``max_episode_steps``: truncate after this many steps (direct construction only).
     - ``fast_render``: shadows, reflections and multisampling off (default true; a 224² frame
       costs 5-25× less).
 
+    Invalid arguments raise ``ValueError`` (wrong type or value: the message says what was
+    given and what is valid); rendering that needs an OpenGL context this process cannot
+    have (no display and no ``MUJOCO_GL=egl``) raises :class:`RenderError` at construction.
+
     ## Version history
 
-    - v0: initial release.
+    - v0: initial release.  Later v0 releases only reject invalid arguments that were once
+      accepted (``randomize="no"``, ``frame_skip=10**9`` or ``"10"``, a ``None`` action, a
+      task-tool id given another ``tool=``) and raise instead of crashing without a display;
+      every valid call behaves as before, so the version stays 0.
     """
 
     metadata = {"render_modes": list(RENDER_MODES), "render_fps": 50}  # noqa: RUF012
@@ -186,15 +277,24 @@ class ToolTransferEnv(gym.Env):
         if render_mode is not None:
             check_choice("render mode", render_mode, RENDER_MODES)
         self.render_mode = render_mode
-        if int(frame_skip) != frame_skip or frame_skip < 1:
-            raise ValueError(f"frame_skip must be an integer >= 1; got {frame_skip}")
-        for label, size in (("width", width), ("height", height)):
-            if int(size) != size or not 1 <= size <= scenes.MAX_RENDER_SIZE:
-                raise ValueError(
-                    f"{label} must be an integer in [1, {scenes.MAX_RENDER_SIZE}]; got {size}"
-                )
-        if max_episode_steps is not None and max_episode_steps < 1:
-            raise ValueError(f"max_episode_steps must be >= 1 or None; got {max_episode_steps}")
+        _check_int("frame_skip", frame_skip, 1, MAX_FRAME_SKIP)
+        _check_int("width", width, 1, scenes.MAX_RENDER_SIZE)
+        _check_int("height", height, 1, scenes.MAX_RENDER_SIZE)
+        if max_episode_steps is not None:
+            _check_int("max_episode_steps", max_episode_steps, 1, None, "or None")
+        _check_bool("randomize", randomize)
+        _check_bool("fast_render", fast_render)
+        if not isinstance(tool, str):
+            raise ValueError(
+                f"tool must be a tool name (str); got {_given(tool)}; "
+                f"valid tools: {', '.join(tools.names())}"
+            )
+        if not isinstance(task, (str, tasks.Task)):
+            raise ValueError(
+                f"task must be a task name (str) or a tasks.Task; got {_given(task)}; "
+                f"valid tasks: {', '.join(tasks.names())}"
+            )
+        check_rendering(render_mode, obs_mode)
 
         configuration = tasks.make(task)
         self.task = configuration if randomize else configuration.fixed()
@@ -277,12 +377,17 @@ class ToolTransferEnv(gym.Env):
 
     def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
         """Apply ``action`` (clipped to the action space), run ``frame_skip`` physics steps."""
-        action = np.asarray(action, dtype=np.float64)
+        expected = (
+            f"an array of shape {self.action_space.shape} for control mode {self.control_mode!r}"
+        )
+        if action is None:
+            raise ValueError(f"action is None; step() needs {expected}")
+        try:
+            action = np.asarray(action, dtype=np.float64)
+        except (TypeError, ValueError) as error:
+            raise ValueError(f"action must be {expected}; got {_given(action)}") from error
         if action.shape != self.action_space.shape:
-            raise ValueError(
-                f"action must have shape {self.action_space.shape} for control mode "
-                f"{self.control_mode!r}; got {action.shape}"
-            )
+            raise ValueError(f"action must be {expected}; got shape {action.shape}")
         if not np.isfinite(action).all():
             raise ValueError(f"action contains NaN or inf: {action}")
         action = np.minimum(np.maximum(action, self._action_low), self._action_high)
@@ -372,7 +477,12 @@ class ToolTransferEnv(gym.Env):
             if not self.fast_render:
                 model = copy.copy(self.model)  # the shared model stays without multisampling
                 model.vis.quality.offsamples = 4
-            renderer = mujoco.Renderer(model, self.height, self.width)
+            try:
+                renderer = mujoco.Renderer(model, self.height, self.width)
+            except mujoco.FatalError as error:
+                raise RenderError(
+                    f"cannot make an OpenGL context: {error}; {_HEADLESS_HINT}"
+                ) from error
             if self.fast_render:
                 renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0
                 renderer.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = 0
