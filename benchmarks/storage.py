@@ -81,7 +81,6 @@ class ResultsDir:
         if not os.access(self.path, os.W_OK):
             raise ValueError(f"results directory {self.path} is not writable")
         self._check_config()
-        self._repair_tail()
         try:  # before any work: a cell finished but not savable would be lost
             with open(self.cells_path, "a", encoding="utf-8"):
                 pass
@@ -90,6 +89,7 @@ class ResultsDir:
                 f"cannot write {self.cells_path}: {error}; fix its permissions or use "
                 "another --out directory"
             ) from error
+        self._repair_tail()
 
     @property
     def cells_path(self) -> Path:
