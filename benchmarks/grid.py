@@ -290,7 +290,11 @@ def main(argv: list[str] | None = None) -> None:
     except KeyboardInterrupt as interrupt:  # no traceback: say what was saved
         message = str(interrupt) if isinstance(interrupt, Interrupted) else "interrupted"
         print(f"\ntooltransfer-bench: {message}", file=sys.stderr)
-        sys.exit(130)
+        # Cells are fsynced and workers killed; skip the interpreter's teardown of MuJoCo,
+        # NumPy, ..., which takes seconds on a loaded machine, so Ctrl-C ends within seconds.
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(130)
 
 
 if __name__ == "__main__":
