@@ -1,37 +1,54 @@
-"""The paper's rotational tool transform model (Sec. 4.3, Eqs. 11-25 and 28): tooltip constraint.
+"""The paper's rotational tool transform model (Sec. 4.3, Eqs. 11-28): tooltip constraint.
 
-Corrections that meet a tooltip constraint revolve the EE about the tooltip, each corrected
-EE pointing a reference axis ``e`` at it.  Every correction is a ray (Eq. 13) in the frame
-of its *original* EE pose: it starts at ``a = r_a⁻¹ (t_b − t_a)``, where the corrected EE
-sits as seen from the original one, and follows ``n = p_q ⊗ [0, e] ⊗ p_q'`` with
-``p_q = r_a⁻¹ ⊗ r_b``, the corrected EE's reference axis in that frame.  A rigidly held
-tool's tooltip is fixed in the EE frame, so the rays meet at one centre θ_c - the tooltip
-in the original EE frame - whatever each keyframe's orientation.  Where the original
-orientation is the identity this is the paper's Eq. 13 on the correction differences
-(p_t, p_q) literally; Eqs. 17-25 and 28 are then applied as printed with ``e`` in place of
-the paper's x axis (``[0, 1, 0, 0]``, ``[θ_r, 0, 0]`` and ``b``).
+Corrections that meet a tooltip constraint revolve the EE about the tooltip (Fig. 3b).  Seen
+from its original EE pose, correction ``i`` puts the corrected EE at
+``a_i = r_a⁻¹ (t_b − t_a)`` turned by ``P_i = r_a⁻¹ ⊗ r_b`` (the difference p_q).  A rigidly
+held tool's tooltip is a fixed point ``c_r`` of the EE frame, and the teacher placed it where
+the source tool's tooltip was, a fixed point ``c`` of the original EE frame, so every
+correction satisfies the *fixed-point equation*
 
-Choices where the paper is ambiguous:
+    a_i + P_i c_r = c
 
-* Rays in the original EE frame, as above.  In the world frame (the translation difference
-  ``t_b − t_a`` with the corrected EE's world axis) the centre moves with every change of
-  keyframe orientation, and orientation-constraint corrections stop giving parallel rays:
-  with 2° of orientation jitter, best-fit then chose the rotational model for 17 of 30
-  synthetic orientation-constraint matrices.
-* ``e`` is a parameter; in our TCP convention the approach axis +z points from the gripper
-  toward a tool held straight out of the fingers.
-* Eqs. 12 and 15: Levenberg-Marquardt (SciPy ``least_squares(method="lm")``) minimises
-  ``Σ D²``; each ray contributes the 3-vector whose norm is Eq. 15 (same objective, smooth
-  for LM), started from the closed-form least-squares intersection of the lines (Traa
-  2013, the paper's ref. 26).  When that intersection lies ahead of every ray (all
-  d > 0) it is already the minimum - D is never below the distance to the line and equals
-  it there - so LM runs only otherwise (it returned the same centre to 1e-9 m, and the
-  shortcut halves the fit time).
-* A sample (or refit inlier set) whose rays are all within ``min_ray_angle`` of each other
-  (parallel rays), or whose centre lies farther than ``max_radius`` from the rays' origins
-  (nearly parallel rays push it to infinity; no tool reaches that far), does not
-  determine a centre.
-* Eq. 18: a correction whose ray points away from the centre (d ≤ 0) has infinite error.
+``c`` is the paper's centre of rotation θ_c (Eq. 11): the one point that stays put while the
+EE revolves.  ``c_r`` is the tooltip as the corrected EE holds it.
+
+What this module changes from the printed equations, and why:
+
+* **Eqs. 12-16 (centre by ray intersection) → the fixed point, by linear least squares.**
+  Eq. 13 casts each ray along the gripper's x axis of the paper's robot, which held its tools
+  out of the fingers along that axis, so the rays met near the tooltip.  The intersection of
+  rays cast along one EE axis finds the tooltip only if the tooltip lies on that axis; the
+  built-in tools' task tooltips lie 5-91° off our approach axis (the ray table:
+  ``python -m tooltransfer_env.benchmarks.synthetic_suite``).  The fixed-point equation needs
+  no ray axis: minimising ``Σ ‖a_i + P_i c_r − c‖²`` over ``(c_r, c)`` is linear (pivot
+  calibration).  It is Eq. 12's centre whenever the paper's assumption holds: with the ray
+  axis ``e = c_r / ‖c_r‖`` the rays of Eq. 13 (``n_i = P_i e`` from ``a_i``) pass through
+  ``c`` exactly.
+* **Eq. 18 (the error (D/d)², ε = 0.25) → the fixed-point residual ``‖a_i + P_i c_r − c‖``
+  (m), ε = 0.02 m.**  (D/d)² < 0.25 lets a ray miss the centre by half the radius, which
+  admits most wrongly grabbed corrections; the residual is where a correction puts the
+  tooltip, in metres, like the linear model's ε.  0.02 m is the 99th percentile of the
+  residual under the ``paper`` teacher's noise (3 mm per axis, and 1.5° per axis moving a
+  tooltip 0.2 m from the EE by 5 mm per axis; the norm of three Gaussians of 6 mm std).
+* **Eqs. 19-25 (the sample) → the inliers' average rotation and the EE pose that keeps the
+  tooltip at the centre:** ``q̄`` = the Markley average of their P_i (as Eq. 9),
+  ``t̄ = c − q̄ c_r``.  Eq. 24's shortest arc from a reference axis to the centre fixes the
+  direction from the EE to the centre but not the roll about it; the corrections carry it.
+* Kept: the parameters ⟨θ_c, θ_r⟩ (Eq. 11), the radius (Eq. 17), Δ_rotation (Eq. 28, the
+  spread of the unit spokes ``a_i − θ_c``; Eq. 20's r_p turns the reference axis onto the
+  spoke, so Eq. 28 needs no axis), and RANSAC with n = 3 (Sec. 4.3.1).
+
+Degenerate data:
+
+* Rotations about one axis only (a tool spun about its tooltip's normal) fix ``c_r`` only up
+  to that axis: every point on it is a fixed point.  The least-squares solution then takes
+  the point of that axis nearest the gripper (the minimum-norm ``c_r``); so it does along any
+  direction the sample turns about by less than :data:`DETERMINED_ROTATION`.
+* A sample (or inlier set) in which fewer than half the rows, or fewer than two, are turned
+  by ``min_rotation`` from the typical row determines no centre: the EE did not revolve, and a
+  few wrongly grabbed corrections do not make it revolve;
+  nor does one whose tooltip or centre lies more than ``max_radius`` from the EE (no tool
+  reaches that far).
 """
 
 from __future__ import annotations
@@ -40,7 +57,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.optimize import least_squares
 
 from tooltransfer_env import geometry as geo
 from tooltransfer_env.geometry import Array
@@ -49,54 +65,41 @@ from .ransac import DegenerateSampleError
 
 SAMPLE_SIZE = 3
 """n for the rotational model (Sec. 4.3.1)."""
-THRESHOLD = 0.25
-"""ε for the rotational model (Sec. 4.3.1), on Eq. 18's (D / d)²."""
-DEFAULT_MIN_RAY_ANGLE = np.radians(5.0)
-"""Rays all closer than this to each other (rad) are treated as parallel: 1° of ray noise
-would then move the centre by more than a fifth of the radius."""
+THRESHOLD = 0.02
+"""ε (m) on the fixed-point residual (replaces Eq. 18's ε = 0.25; see the module docstring)."""
+DEFAULT_MIN_ROTATION = np.radians(10.0)
+"""Angle (rad) by which a row must be turned from the typical row to count as revolved: two
+corrections differing only by the ``paper`` teacher's 1.5° per-axis noise differ by 3.7° RMS,
+and by more than 10° with probability 1e-4."""
+DETERMINED_ROTATION = np.radians(2.0)
+"""RMS rotation (rad) about a direction below which the sample does not fix the tooltip along
+it: there the 1.5° teacher noise decides, and the minimum-norm solution is kept instead."""
 DEFAULT_MAX_RADIUS = 0.5
 """Largest plausible distance (m) between the EE and the tooltip it revolves about."""
 
 
 @dataclass(frozen=True)
 class RotationParameters:
-    """θ of Eq. 11."""
+    """θ of Eq. 11, plus the tooltip as the corrected EE holds it."""
 
     centre: Array
     """θ_c: the centre of rotation (m, in the original EE frame)."""
     radius: float
-    """θ_r: mean distance of the rays' origins from the centre (Eq. 17)."""
-
-
-def rotation_between(u: Array, v: Array) -> Array:
-    """The shortest-arc rotation taking direction ``u`` to ``v`` (Eqs. 20 and 24).
-
-    ``normalize([‖u‖‖v‖ + u·v, u × v])``; for opposite directions (where that is zero) a
-    half-turn about an axis perpendicular to ``u``.  Vectorized over leading axes.
-    """
-    u, v = np.broadcast_arrays(u, v)
-    lengths = np.linalg.norm(u, axis=-1) * np.linalg.norm(v, axis=-1)
-    quat = np.concatenate([(lengths + np.sum(u * v, axis=-1))[..., None], np.cross(u, v)], -1)
-    norm = np.linalg.norm(quat, axis=-1, keepdims=True)
-    opposite = norm[..., 0] <= 1e-9 * lengths
-    if np.any(opposite):
-        unit = u / np.linalg.norm(u, axis=-1, keepdims=True)
-        helper = np.where(np.abs(unit[..., :1]) < 0.9, [1.0, 0.0, 0.0], [0.0, 1.0, 0.0])
-        axis = np.cross(unit, helper)
-        half_turn = np.concatenate([np.zeros((*axis.shape[:-1], 1)), axis], axis=-1)
-        quat = np.where(opposite[..., None], half_turn, quat)
-        norm = np.linalg.norm(quat, axis=-1, keepdims=True)
-    return quat / norm
+    """θ_r: mean distance of the corrected EE positions from the centre (Eq. 17)."""
+    tooltip: Array
+    """c_r: the point of the corrected EE frame that stays at the centre (m)."""
+    determined_axes: int
+    """How many directions of c_r the sample's rotations fix (3; 2 for a single-axis spin)."""
 
 
 class RotationModel:
-    """RANSAC model over K corrections for Eqs. 11-18, with sampling (Eqs. 19-25) and Eq. 28.
+    """RANSAC model over K corrections for the fixed-point form of Sec. 4.3, with Eq. 28.
 
     Args:
-        origins: ``(K, 3)`` ray origins a_i (corrected EE positions in the original EE frame).
-        directions: ``(K, 3)`` unit ray directions n_i (in the same frame).
-        min_ray_angle: rays closer than this (rad) count as parallel.
-        max_radius: centres farther (m) than this from the rays' origins are rejected.
+        origins: ``(K, 3)`` corrected EE positions a_i in the original EE frame.
+        rotations: ``(K, 4)`` rotation differences P_i = r_a⁻¹ ⊗ r_b (unit quaternions).
+        min_rotation: a sample must revolve by at least this RMS angle (rad).
+        max_radius: tooltips and centres farther (m) than this from the EE are rejected.
     """
 
     sample_size = SAMPLE_SIZE
@@ -105,92 +108,77 @@ class RotationModel:
     def __init__(
         self,
         origins: Array,
-        directions: Array,
-        min_ray_angle: float = DEFAULT_MIN_RAY_ANGLE,
+        rotations: Array,
+        min_rotation: float = DEFAULT_MIN_ROTATION,
         max_radius: float = DEFAULT_MAX_RADIUS,
     ) -> None:
         self.origins = origins
-        self.directions = directions
-        self.min_ray_angle = min_ray_angle
+        self.rotations = rotations
+        self.matrices = geo.quat_to_matrix(rotations)
+        self.min_rotation = min_rotation
         self.max_radius = max_radius
-        # I − n nᵀ per ray: the Jacobian of Eq. 15's residual where d > 0.
-        self._projectors = np.eye(3) - directions[:, :, None] * directions[:, None, :]
 
     def fit(self, indices: NDArray[np.intp]) -> RotationParameters:
-        """Eqs. 12-17: the centre (Eq. 12 with Eq. 15's D, by LM), then the radius (Eq. 17)."""
-        origins, directions = self.origins[indices], self.directions[indices]
-        cosines = directions @ directions.T
-        widest = float(np.arccos(np.clip(cosines.min(), -1.0, 1.0)))
-        if widest < self.min_ray_angle:
-            raise DegenerateSampleError(
-                f"parallel rays (all within {np.degrees(self.min_ray_angle):.1f}°)"
-            )
-        projectors = self._projectors[indices]
-        try:
-            start = np.linalg.solve(
-                projectors.sum(axis=0), np.einsum("kij,kj->i", projectors, origins)
-            )
-        except np.linalg.LinAlgError as error:
-            raise DegenerateSampleError("rays do not determine an intersection") from error
-
-        def residuals(centre: Array) -> Array:
-            offset = centre - origins
-            along = np.einsum("ki,ki->k", offset, directions)
-            return (offset - np.where(along > 0, along, 0.0)[:, None] * directions).ravel()
-
-        def jacobian(centre: Array) -> Array:
-            along = np.einsum("ki,ki->k", centre - origins, directions)
-            return np.where((along > 0)[:, None, None], projectors, np.eye(3)).reshape(-1, 3)
-
-        centre = start
-        if np.any(np.einsum("ki,ki->k", start - origins, directions) <= 0):
-            solution = least_squares(residuals, start, jac=jacobian, method="lm")
-            if not solution.success or not np.all(np.isfinite(solution.x)):
-                raise DegenerateSampleError(f"Levenberg-Marquardt failed: {solution.message}")
-            centre = solution.x
+        """The least-squares fixed point ``(c_r, c)`` of the corrections ``indices``, Eq. 17."""
+        matrices, origins = self.matrices[indices], self.origins[indices]
+        self._check_revolves(indices)
+        mean_matrix, mean_origin = matrices.mean(axis=0), origins.mean(axis=0)
+        spread, offsets = matrices - mean_matrix, origins - mean_origin
+        # c = mean(a_i + P_i c_r) leaves Σ ‖Δa_i + ΔP_i c_r‖², whose normal equations these are.
+        stacked = spread.reshape(-1, 3)  # the rows' ΔP_i stacked: (3|S|, 3)
+        normal = stacked.T @ stacked
+        right = -stacked.T @ offsets.reshape(-1)
+        values, vectors = np.linalg.eigh(normal)
+        # (P − I)ᵀ(P − I) ≈ θ² (I − u uᵀ) for a small turn θ about u: each eigenvalue is the
+        # sample's squared rotation perpendicular to its eigenvector, summed over the rows.
+        determined = values / len(indices) >= DETERMINED_ROTATION**2
+        basis = vectors[:, determined]
+        tooltip = basis @ ((basis.T @ right) / values[determined])
+        centre = mean_origin + mean_matrix @ tooltip
         radius = float(np.mean(np.linalg.norm(origins - centre, axis=1)))
-        if radius > self.max_radius:
+        reach = max(float(np.linalg.norm(tooltip)), radius)
+        if reach > self.max_radius:
             raise DegenerateSampleError(
-                f"centre {radius:.2f} m from the rays' origins, beyond max_radius "
-                f"{self.max_radius} m (nearly parallel rays)"
+                f"tooltip {reach:.2f} m from the EE, beyond max_radius {self.max_radius} m "
+                "(the EE barely revolved)"
             )
-        return RotationParameters(centre, radius)
+        return RotationParameters(centre, radius, tooltip, int(determined.sum()))
 
-    def distances(self, centre: Array) -> tuple[Array, Array]:
-        """Eqs. 15-16 for every ray: ``(D, d)``."""
-        offset = centre - self.origins
-        along = np.einsum("ki,ki->k", offset, self.directions)
-        perpendicular = offset - along[:, None] * self.directions
-        distance = np.where(
-            along > 0, np.linalg.norm(perpendicular, axis=1), np.linalg.norm(offset, axis=1)
-        )
-        return distance, along
+    def _check_revolves(self, indices: NDArray[np.intp]) -> None:
+        """Raise unless half the rows, and two or more, are turned by ``min_rotation``.
+
+        Turned from the typical row, the one nearest the rows' average orientation.  A few
+        wrongly grabbed corrections among corrections sharing one orientation (Fig. 3a) must
+        not decide a centre: the rows that determine it must be the majority.
+        """
+        rotations = self.rotations[indices]
+        typical = rotations[np.argmax(np.abs(rotations @ geo.average_quaternions(rotations)))]
+        turned = np.count_nonzero(geo.quat_angle(rotations, typical) >= self.min_rotation)
+        if turned < 2:
+            raise DegenerateSampleError(
+                f"{turned} of {len(indices)} rows turned by {np.degrees(self.min_rotation):.1f}° "
+                "or more (the EE did not revolve)"
+            )
 
     def errors(self, parameters: RotationParameters) -> Array:
-        """Eq. 18, ``(D / d)²``; infinite for rays pointing away from the centre (d ≤ 0)."""
-        distance, along = self.distances(parameters.centre)
-        safe = np.where(along > 0, along, 1.0)
-        return np.where(along > 0, (distance / safe) ** 2, np.inf)
+        """The fixed-point residual ``‖a_i + P_i c_r − c‖`` (m) of every correction."""
+        placed = self.origins + (self.matrices.reshape(-1, 3) @ parameters.tooltip).reshape(-1, 3)
+        return np.linalg.norm(placed - parameters.centre, axis=1)
 
     def sample(
-        self, parameters: RotationParameters, inliers: NDArray[np.intp], axis: Array
+        self, parameters: RotationParameters, inliers: NDArray[np.intp]
     ) -> tuple[Array, Array, float]:
-        """Eqs. 19-25 and 28 with reference axis ``axis``: ``(t̄, q̄, Δ_rotation)``.
-
-        ``(t̄, q̄)`` is a typical correction on the fitted sphere, in the original EE frame:
-        the corrected EE at t̄ pointing ``axis`` at the centre.
+        """``(t̄, q̄, Δ_rotation)``: the typical correction in the original EE frame, Eq. 28.
 
         Raises:
-            DegenerateSampleError: if every inlier sits at the centre (no direction).
+            DegenerateSampleError: if every inlier sits at the centre (no spoke direction).
         """
+        rotation = geo.average_quaternions(self.rotations[inliers])
+        translation = parameters.centre - geo.rotate(rotation, parameters.tooltip)
         spokes = self.origins[inliers] - parameters.centre  # a of Eq. 21
-        spokes = spokes[np.linalg.norm(spokes, axis=1) > 1e-12]
-        if spokes.shape[0] == 0:
+        lengths = np.linalg.norm(spokes, axis=1)
+        if not np.any(lengths > 1e-12):
             raise DegenerateSampleError("every inlier lies at the centre of rotation")
-        spoke_rotations = rotation_between(axis * np.linalg.norm(spokes, axis=1)[:, None], spokes)
-        average = geo.average_quaternions(spoke_rotations)  # Eq. 19
-        translation = parameters.centre + geo.rotate(average, parameters.radius * axis)  # Eq. 22
-        rotation = rotation_between(parameters.radius * axis, parameters.centre - translation)
-        unit_spokes = geo.rotate(spoke_rotations, axis)  # Eq. 28's r_p ⊗ [0, e] ⊗ r_p'
-        spread = float(1.0 - np.linalg.norm(unit_spokes.mean(axis=0)))
+        unit = spokes[lengths > 1e-12] / lengths[lengths > 1e-12, None]
+        spread = float(1.0 - np.linalg.norm(unit.mean(axis=0)))  # Eq. 28
         return translation, rotation, spread

@@ -21,6 +21,22 @@ def unchanged(corrections: CorrectionMatrix) -> bool:
     )
 
 
+def corrected_rows(corrections: CorrectionMatrix) -> tuple[NDArray[np.intp], str]:
+    """Indices of the keyframes the teacher corrected, and how they were known.
+
+    The paper omits unconstrained keyframes from the tool transform model (Sec. 4.1); the
+    robot knows which poses were confirmed without a correction.  ``corrected_mask`` says so
+    where the matrix has it; otherwise a row counts as corrected if its pose changed.
+    """
+    if corrections.corrected_mask is not None:
+        return np.flatnonzero(corrections.corrected_mask), "corrected keyframes (corrected_mask)"
+    translations, rotations = PaperTransform.differences(corrections)
+    changed = np.any(np.abs(translations) >= _UNCHANGED, axis=1) | np.any(
+        np.abs(rotations[:, 1:]) >= _UNCHANGED, axis=1
+    )
+    return np.flatnonzero(changed), "corrected keyframes (pose changed)"
+
+
 def informative_rows(
     corrections: CorrectionMatrix, use_metadata: bool = True
 ) -> tuple[NDArray[np.intp], str]:

@@ -2,10 +2,10 @@
 
 The matrices are built here from the geometry each model describes: an *orientation
 constraint* (one EE-frame rotation offset, translation offsets spread along a line) and a
-*tooltip constraint* (the corrected EE revolves about the tooltip, pointing its approach
-axis +z at it).  The original keyframes point the gripper down with a few degrees of
-orientation change, as along a task.  Teacher noise is per-axis Gaussian in the world
-frame (paper Eq. 3): 1 mm and 0.5°.
+*tooltip constraint* (the corrected EE revolves about the tooltip, here held on its approach
+axis +z; tooltips off that axis are in tests/test_learners_synthetic.py).  The original
+keyframes point the gripper down with a few degrees of orientation change, as along a task.
+Teacher noise is per-axis Gaussian in the world frame (paper Eq. 3): 1 mm and 0.5°.
 """
 
 import numpy as np
@@ -13,7 +13,6 @@ import pytest
 
 from tooltransfer_env import geometry as geo
 from tooltransfer_env.baselines.ransac import iterations
-from tooltransfer_env.baselines.rotation_model import rotation_between
 from tooltransfer_env.baselines.transfer_by_correction import TransferByCorrection
 from tooltransfer_env.corrections import CorrectionMatrix
 from tooltransfer_env.learners import IdentityTransform, PaperTransform
@@ -128,7 +127,7 @@ def test_linear_model_recovers_an_orientation_constraint(seed):
     assert linear.diagnostics["delta_linear"] == pytest.approx(spread, abs=0.005)  # + noise
     best = TransferByCorrection("best-fit", seed=seed).fit(matrix)
     assert best.diagnostics["model"] == "linear"
-    assert "parallel rays" in best.diagnostics["models"]["rotation"]["reason"]
+    assert "did not revolve" in best.diagnostics["models"]["rotation"]["failure"]
     np.testing.assert_array_equal(best.t_hat, linear.t_hat)
 
 
@@ -139,14 +138,14 @@ def test_rotational_model_recovers_a_tooltip_constraint(seed):
     parameters = rotation.diagnostics["parameters"]
     assert centre_error(rotation) < 5.0
     assert parameters["radius"] == pytest.approx(RADIUS, abs=0.005)
-    # Eq. 4 with the sampled (t̂, r̂): the new EE points its approach axis at the tooltip
-    original = geo.make_pose([0.5, 0.0, 0.2], parameters["mean_original_orientation"])
+    np.testing.assert_allclose(parameters["tooltip"], RADIUS * APPROACH, atol=0.01)
+    # Eq. 4 with the sampled (t̂, r̂) puts the held tooltip where the source tooltip was
+    inliers = rotation.diagnostics["inliers"]
+    mean_orientation = geo.average_quaternions(matrix.original[inliers, 3:])
+    original = geo.make_pose([0.5, 0.0, 0.2], mean_orientation)
     moved = rotation.apply(original)
-    tooltip = geo.transform_points(original, TOOLTIP)
-    to_tooltip = tooltip - moved[:3]
-    ray = geo.rotate(moved[3:], APPROACH)
-    assert np.linalg.norm(to_tooltip - (to_tooltip @ ray) * ray) < 0.005
-    assert to_tooltip @ ray == pytest.approx(RADIUS, abs=0.005)
+    placed = geo.transform_points(moved, parameters["tooltip"])
+    assert np.linalg.norm(placed - geo.transform_points(original, TOOLTIP)) < 0.005
 
 
 def test_best_fit_picks_the_model_of_the_constraint():
@@ -218,11 +217,11 @@ def test_identical_corrections():
     unchanged = CorrectionMatrix(matrix.original, matrix.original)
     for model in ("linear", "rotation", "best-fit"):
         assert_identity_fallback(TransferByCorrection(model).fit(unchanged), "nothing to learn")
-    # one correction repeated: the rays coincide, and the linear model is a single point
+    # one correction repeated: the EE does not revolve, and the linear model is a single point
     repeated = CorrectionMatrix(
         np.repeat(matrix.original[:1], 8, axis=0), np.repeat(matrix.corrected[:1], 8, axis=0)
     )
-    assert_identity_fallback(TransferByCorrection("rotation").fit(repeated), "parallel rays")
+    assert_identity_fallback(TransferByCorrection("rotation").fit(repeated), "did not revolve")
     best = TransferByCorrection("best-fit").fit(repeated)
     assert best.diagnostics["model"] == "linear"
     assert best.diagnostics["parameters"]["direction"] is None
@@ -232,7 +231,7 @@ def test_identical_corrections():
     assert geo.quat_angle(moved[3:], matrix.corrected[0, 3:]) < 1e-7
 
 
-def test_parallel_rays_give_the_identity_with_a_reason():
+def test_corrections_sharing_one_rotation_give_the_identity_with_a_reason():
     rng = np.random.default_rng(5)
     original = keyframes(rng, 9)
     spread = rng.uniform(-0.05, 0.05, (9, 1)) * np.array([1.0, 0.0, 0.0])
@@ -240,7 +239,7 @@ def test_parallel_rays_give_the_identity_with_a_reason():
         original[:, :3] + spread, geo.multiply(original[:, 3:], ROTATION_OFFSET)
     )
     transform = TransferByCorrection("rotation").fit(CorrectionMatrix(original, corrected))
-    assert_identity_fallback(transform, "every sample was degenerate: parallel rays")
+    assert_identity_fallback(transform, "every sample was degenerate: 0 of 3 rows turned")
 
 
 def test_nan_rows_are_rejected_before_any_learner_runs():
@@ -251,21 +250,13 @@ def test_nan_rows_are_rejected_before_any_learner_runs():
         CorrectionMatrix(matrix.original, corrected)
 
 
-def test_rotation_between_turns_one_direction_onto_another():
-    rng = np.random.default_rng(7)
-    u, v = rng.normal(size=(50, 3)), rng.normal(size=(50, 3))
-    turned = geo.rotate(rotation_between(u, v), u / np.linalg.norm(u, axis=1, keepdims=True))
-    np.testing.assert_allclose(turned, v / np.linalg.norm(v, axis=1, keepdims=True), atol=1e-12)
-    half_turn = rotation_between(np.array([0.0, 0.0, 2.0]), np.array([0.0, 0.0, -1.0]))
-    np.testing.assert_allclose(geo.rotate(half_turn, [0.0, 0.0, 1.0]), [0.0, 0.0, -1.0], atol=1e-12)
-
-
 def test_constructor_rejects_bad_arguments():
     with pytest.raises(ValueError, match="valid models: best-fit, linear, rotation"):
         TransferByCorrection("quadratic")
-    with pytest.raises(ValueError, match="non-zero"):
-        TransferByCorrection(ray_axis=[0, 0, 0])
-    assert np.allclose(TransferByCorrection(ray_axis=[2, 0, 0]).ray_axis, [1, 0, 0])
+    with pytest.raises(ValueError, match="min_rotation must be in"):
+        TransferByCorrection(min_rotation=-1.0)
+    with pytest.raises(ValueError, match="max_radius > 0"):
+        TransferByCorrection(max_radius=0.0)
 
 
 def test_differences_convention_used_by_both_models():

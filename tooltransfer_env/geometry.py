@@ -171,7 +171,7 @@ def average_quaternions(quats: ArrayLike, weights: ArrayLike | None = None) -> A
     weights = np.asarray(weights, dtype=np.float64)
     if weights.shape != (quats.shape[0],) or np.any(weights < 0) or weights.sum() <= 0:
         raise ValueError("weights must be (N,), non-negative, with a positive sum")
-    matrix = np.einsum("n,ni,nj->ij", weights, quats, quats) / weights.sum()
+    matrix = (quats * weights[:, None]).T @ quats / weights.sum()
     _, eigenvectors = np.linalg.eigh(matrix)
     return canonical(eigenvectors[:, -1])
 

@@ -61,7 +61,8 @@ def to_jsonable(value: Any) -> Any:
     if isinstance(value, (list, tuple)):
         return [to_jsonable(item) for item in value]
     if isinstance(value, np.ndarray):
-        return to_jsonable(value.tolist())
+        plain = value.tolist()  # Python scalars, except inside object arrays
+        return to_jsonable(plain) if value.dtype == object else plain
     if isinstance(value, np.generic):
         return value.item()
     return value
