@@ -94,11 +94,13 @@ def synthetic_matrix(
     keyframes: int | None = None,
     teacher: str | TeacherSettings = TEACHER,
     outlier_probability: float = OUTLIER_PROBABILITY,
+    jitter: float = JITTER,
 ) -> SyntheticMatrix:
     """One matrix of ``structure`` for ``tool`` replacing ``source_tool`` on ``task``.
 
     ``keyframes`` defaults to a random K in :data:`KEYFRAMES`; ``teacher`` (a profile name or
-    settings) gives the noise and outlier sizes.
+    settings) gives the noise and outlier sizes.  With ``jitter`` > 0 the Fig. 3a positions
+    leave their line by up to jitter × the tool offset (Eq. 4 adds t̂ in the world frame).
     """
     check_choice("structure", structure, STRUCTURES)
     check_choice("task", task, TASKS)
@@ -107,8 +109,8 @@ def synthetic_matrix(
     held = tools.get(tool).tooltip_in_tcp(task)
     offset = true_transform(task, source_tool, tool)
     base = geo.random_quat(rng)
-    jitter = geo.quat_from_rotvec(rng.normal(0.0, JITTER, (count, 3)))
-    original = geo.make_pose(rng.uniform(*_WORKSPACE, (count, 3)), geo.multiply(jitter, base))
+    turns = geo.quat_from_rotvec(rng.normal(0.0, jitter, (count, 3)))
+    original = geo.make_pose(rng.uniform(*_WORKSPACE, (count, 3)), geo.multiply(turns, base))
     if structure == "orientation":
         slides = rng.uniform(-SLIDE, SLIDE, count)
         moves = geo.make_pose(
@@ -162,6 +164,7 @@ def suite(
     tool_names: Sequence[str] | None = None,
     teacher: str | TeacherSettings = TEACHER,
     outlier_probability: float = OUTLIER_PROBABILITY,
+    jitter: float = JITTER,
 ) -> Iterator[SyntheticMatrix]:
     """``per_cell`` matrices of each structure for every (tool, task), seeded by ``seed``.
 
@@ -176,7 +179,15 @@ def suite(
                 for index in range(per_cell):
                     source = others[tool][index % len(others[tool])]
                     yield synthetic_matrix(
-                        rng, structure, task, source, tool, None, teacher, outlier_probability
+                        rng,
+                        structure,
+                        task,
+                        source,
+                        tool,
+                        None,
+                        teacher,
+                        outlier_probability,
+                        jitter,
                     )
 
 
