@@ -1,77 +1,76 @@
-"""Performance section of the learners: wall time of one ``fit`` per correction matrix.
+"""Performance section of the learners: wall time and memory of one ``fit``.
 
-Every built-in learner fits the same seeded synthetic matrices with K = 7-12 keyframes (the
-paper's demonstration lengths): half orientation-constraint corrections (one EE-frame
-rotation, offsets along a line), half tooltip-constraint corrections (the EE revolving about
-a tooltip), with 1 mm / 0.5° teacher noise and one wrongly grabbed keyframe in five.  The
-target is a best-fit median of at most 20 ms on one core.  Add the section to
-:data:`tooltransfer_env.benchmarks.perf.SECTIONS` as
-``"tooltransfer_env.benchmarks.perf_learners:learner_fit_time"``.
+Every built-in learner fits the matrices of the synthetic Fig. 3 suite
+(:mod:`tooltransfer_env.synthetic`, the data the tests use): K = 7-12 keyframes (the paper's
+demonstration lengths), both structures, every built-in tool, the ``paper`` teacher's noise,
+10 % outliers and 0-50 % uncorrected keyframes.  Reported: the median and p95 fit time over
+those, best-fit's median at K = 12 (target: at most 20 ms on one core), and the time and peak
+traced memory of one fit on 10⁴ rows (target: < 1 s and < 200 MB for every learner; the
+fits are linear in K).  Run it alone with
+``python -c "from tooltransfer_env.benchmarks.perf_learners import main; main()"``.
 """
 
 from __future__ import annotations
 
 import time
+import tracemalloc
 
 import numpy as np
 
 from tooltransfer_env import geometry as geo
+from tooltransfer_env import synthetic
 from tooltransfer_env.baselines import BUILTIN_LEARNERS, GroundTruthTransform
 from tooltransfer_env.benchmarks.perf import SEED, Row
-from tooltransfer_env.corrections import CorrectionMatrix
+from tooltransfer_env.learners import Learner
 
-KEYFRAME_COUNTS = range(7, 13)
-_APPROACH = np.array([0.0, 0.0, 1.0])
-_DOWN = geo.quat_from_axis_angle([1.0, 0.0, 0.0], np.pi)
+LARGE_ROWS = 10_000
 
 
-def synthetic_matrix(rng: np.random.Generator, count: int, tooltip: bool) -> CorrectionMatrix:
-    """One seeded synthetic correction matrix of either constraint type."""
-    tilt = geo.quat_from_rotvec(rng.normal(0.0, np.radians(2.0), (count, 3)))
-    original = geo.make_pose(
-        rng.uniform([0.35, -0.2, 0.1], [0.65, 0.2, 0.3], (count, 3)), geo.multiply(tilt, _DOWN)
-    )
-    if tooltip:
-        axes = np.cross(_APPROACH, rng.normal(size=(count, 3)))
-        turns = geo.quat_from_axis_angle(axes, np.radians(rng.uniform(-35.0, 35.0, count)))
-        offsets = geo.make_pose(0.18 * _APPROACH - 0.15 * geo.rotate(turns, _APPROACH), turns)
-        ideal = geo.compose(original, offsets)
-    else:
-        line = rng.normal(size=3)
-        shift = 0.03 + rng.uniform(-0.06, 0.06, (count, 1)) * line / np.linalg.norm(line)
-        turn = geo.quat_from_axis_angle([0.3, 1.0, 0.2], np.radians(25.0))
-        ideal = geo.make_pose(original[:, :3] + shift, geo.multiply(original[:, 3:], turn))
-    noise = geo.quat_from_rotvec(rng.normal(0.0, np.radians(0.5), (count, 3)))
-    corrected = geo.make_pose(
-        ideal[:, :3] + rng.normal(0.0, 0.001, (count, 3)), geo.multiply(noise, ideal[:, 3:])
-    )
-    for row in np.flatnonzero(rng.random(count) < 0.2):
-        wrong = geo.quat_from_axis_angle(rng.normal(size=3), rng.uniform(0.3, 1.0))
-        corrected[row, :3] += rng.uniform(-0.1, 0.1, 3)
-        corrected[row, 3:] = geo.multiply(wrong, corrected[row, 3:])
-    return CorrectionMatrix(original, corrected)
-
-
-def learner_fit_time(matrices_per_count: int = 10) -> list[Row]:
-    """Median and p95 fit time (ms) of every built-in learner over the synthetic matrices."""
-    rng = np.random.default_rng(SEED)
-    matrices = [
-        synthetic_matrix(rng, count, tooltip=bool(i % 2))
-        for count in KEYFRAME_COUNTS
-        for i in range(matrices_per_count)
-    ]
+def _learners() -> dict[str, Learner]:
     learners = {name: factory() for name, factory in BUILTIN_LEARNERS.items()}
     learners["ground-truth"] = GroundTruthTransform(geo.IDENTITY_POSE)  # no tool lookup
+    return learners
+
+
+def learner_fit_time(per_cell: int = 1) -> list[Row]:
+    """Fit time (ms) over the suite, best-fit at K = 12, and one 10⁴-row fit per learner."""
+    matrices = [m.corrections for m in synthetic.suite(SEED, per_cell)]
+    rng = np.random.default_rng(SEED)
+    twelve = [
+        synthetic.synthetic_matrix(rng, structure, "sweep", "hammer", "mug", 12).corrections
+        for structure in synthetic.STRUCTURES
+        for _ in range(15)
+    ]
+    large = synthetic.synthetic_matrix(rng, "tooltip", "sweep", "hammer", "mug", LARGE_ROWS)
     rows = []
-    for name, learner in learners.items():
-        seconds = []
-        for matrix in matrices:
-            start = time.perf_counter()
-            learner.fit(matrix)
-            seconds.append(time.perf_counter() - start)
-        milli = 1e3 * np.asarray(seconds)
+    for name, learner in _learners().items():
+        milli = 1e3 * np.array([_seconds(learner, matrix) for matrix in matrices])
         rows += [
             Row("learners", f"{name} fit median", float(np.median(milli)), "ms"),
             Row("learners", f"{name} fit p95", float(np.percentile(milli, 95)), "ms"),
         ]
+        if name == "best-fit":
+            at_twelve = [1e3 * _seconds(learner, matrix) for matrix in twelve]
+            rows.append(Row("learners", "best-fit fit median, K = 12", np.median(at_twelve), "ms"))
+        seconds = _seconds(learner, large.corrections)
+        tracemalloc.start()
+        learner.fit(large.corrections)
+        peak = tracemalloc.get_traced_memory()[1]
+        tracemalloc.stop()
+        rows += [
+            Row("learners", f"{name} fit, K = {LARGE_ROWS}", seconds, "s"),
+            Row("learners", f"{name} peak memory, K = {LARGE_ROWS}", peak / 1e6, "MB"),
+        ]
     return rows
+
+
+def _seconds(learner: Learner, corrections) -> float:
+    start = time.perf_counter()
+    learner.fit(corrections)
+    return time.perf_counter() - start
+
+
+def main() -> None:
+    """Print this section's rows."""
+    for row in learner_fit_time():
+        print(f"{row.metric:45s} {row.value:10.3f} {row.unit}")
