@@ -44,11 +44,10 @@ Degenerate data:
   to that axis: every point on it is a fixed point.  The least-squares solution then takes
   the point of that axis nearest the gripper (the minimum-norm ``c_r``); so it does along any
   direction the sample turns about by less than :data:`DETERMINED_ROTATION`.
-* A sample (or inlier set) in which fewer than half the rows, or fewer than two, are turned
-  by ``min_rotation`` from the typical row determines no centre: the EE did not revolve, and a
-  few wrongly grabbed corrections do not make it revolve;
-  nor does one whose tooltip or centre lies more than ``max_radius`` from the EE (no tool
-  reaches that far).
+* A sample (or inlier set) in which fewer than two rows are turned by ``min_rotation`` from
+  the typical row determines no centre: the EE did not revolve, and one wrongly grabbed
+  correction does not make it revolve (two wrong grabs can); nor does one whose tooltip or
+  centre lies more than ``max_radius`` from the EE (no tool reaches that far).
 """
 
 from __future__ import annotations
@@ -120,8 +119,8 @@ class RotationModel:
 
     def fit(self, indices: NDArray[np.intp]) -> RotationParameters:
         """The least-squares fixed point ``(c_r, c)`` of the corrections ``indices``, Eq. 17."""
-        matrices, origins = self.matrices[indices], self.origins[indices]
         self._check_revolves(indices)
+        matrices, origins = self.matrices[indices], self.origins[indices]
         mean_matrix, mean_origin = matrices.mean(axis=0), origins.mean(axis=0)
         spread, offsets = matrices - mean_matrix, origins - mean_origin
         # c = mean(a_i + P_i c_r) leaves Σ ‖Δa_i + ΔP_i c_r‖², whose normal equations these are.
@@ -145,15 +144,17 @@ class RotationModel:
         return RotationParameters(centre, radius, tooltip, int(determined.sum()))
 
     def _check_revolves(self, indices: NDArray[np.intp]) -> None:
-        """Raise unless half the rows, and two or more, are turned by ``min_rotation``.
+        """Raise unless two or more rows are turned by ``min_rotation`` from the typical one.
 
-        Turned from the typical row, the one nearest the rows' average orientation.  A few
-        wrongly grabbed corrections among corrections sharing one orientation (Fig. 3a) must
-        not decide a centre: the rows that determine it must be the majority.
+        The typical row is the one nearest the rows' mean rotation matrix (the chordal
+        average).  One wrongly grabbed correction among corrections sharing an orientation
+        must not decide a centre.
         """
-        rotations = self.rotations[indices]
-        typical = rotations[np.argmax(np.abs(rotations @ geo.average_quaternions(rotations)))]
-        turned = np.count_nonzero(geo.quat_angle(rotations, typical) >= self.min_rotation)
+        matrices = self.matrices[indices]
+        flat = matrices.reshape(len(indices), 9)
+        typical = flat[np.argmax(flat @ flat.mean(axis=0))]
+        cosines = (flat @ typical - 1.0) / 2.0  # trace(P_iᵀ P_typical) = 1 + 2 cos θ_i
+        turned = np.count_nonzero(cosines <= np.cos(self.min_rotation))
         if turned < 2:
             raise DegenerateSampleError(
                 f"{turned} of {len(indices)} rows turned by {np.degrees(self.min_rotation):.1f}° "
