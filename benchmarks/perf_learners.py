@@ -4,9 +4,10 @@ Every built-in learner fits the matrices of the synthetic Fig. 3 suite
 (:mod:`tooltransfer_env.synthetic`, the data the tests use): K = 7-12 keyframes (the paper's
 demonstration lengths), both structures, every built-in tool, the ``paper`` teacher's noise,
 10 % outliers and 0-50 % uncorrected keyframes.  Reported: the median and p95 fit time over
-those, best-fit's median at K = 12 (target: at most 20 ms on one core), and the time and peak
-traced memory of one fit on 10⁴ rows (target: < 1 s and < 200 MB for every learner; the
-fits are linear in K).  Run it alone with
+those, best-fit's median at K = 12 in wall and CPU time (target: at most 20 ms on one core;
+CPU time is what a shared machine inflates least), and the time and peak traced memory of
+one fit on 10⁴ rows (target: < 1 s and < 200 MB for every learner; the fits are linear in
+K).  Run it alone with
 ``python -c "from tooltransfer_env.benchmarks.perf_learners import main; main()"``.
 """
 
@@ -21,6 +22,7 @@ from tooltransfer_env import geometry as geo
 from tooltransfer_env import synthetic
 from tooltransfer_env.baselines import BUILTIN_LEARNERS, GroundTruthTransform
 from tooltransfer_env.benchmarks.perf import SEED, Row
+from tooltransfer_env.corrections import CorrectionMatrix
 from tooltransfer_env.learners import Learner
 
 LARGE_ROWS = 10_000
@@ -50,8 +52,12 @@ def learner_fit_time(per_cell: int = 1) -> list[Row]:
             Row("learners", f"{name} fit p95", float(np.percentile(milli, 95)), "ms"),
         ]
         if name == "best-fit":
-            at_twelve = [1e3 * _seconds(learner, matrix) for matrix in twelve]
-            rows.append(Row("learners", "best-fit fit median, K = 12", np.median(at_twelve), "ms"))
+            at_twelve = 1e3 * np.array([_seconds(learner, m, both=True) for m in twelve])
+            median_wall, median_cpu = np.median(at_twelve, axis=0)
+            rows += [
+                Row("learners", "best-fit fit median, K = 12", float(median_wall), "ms"),
+                Row("learners", "best-fit fit median, K = 12, CPU time", float(median_cpu), "ms"),
+            ]
         seconds = _seconds(learner, large.corrections)
         tracemalloc.start()
         learner.fit(large.corrections)
@@ -64,10 +70,12 @@ def learner_fit_time(per_cell: int = 1) -> list[Row]:
     return rows
 
 
-def _seconds(learner: Learner, corrections) -> float:
-    start = time.perf_counter()
+def _seconds(learner: Learner, corrections: CorrectionMatrix, both: bool = False):
+    """Wall seconds of one fit, or ``(wall, CPU)`` seconds."""
+    start, cpu = time.perf_counter(), time.process_time()
     learner.fit(corrections)
-    return time.perf_counter() - start
+    wall = time.perf_counter() - start
+    return (wall, time.process_time() - cpu) if both else wall
 
 
 def main() -> None:
