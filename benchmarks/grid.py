@@ -112,7 +112,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         default=[],
         metavar="MODULE",
         help="import MODULE first, here and in every worker (e.g. one that registers your own "
-        "tools with Tool.from_mesh); repeatable",
+        "tools with tools.from_mesh); repeatable",
     )
     return parser.parse_args(argv)
 

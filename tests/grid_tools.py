@@ -1,7 +1,7 @@
 """A user tool that tests register in the benchmark grid with ``--import grid_tools``.
 
 Importing the module writes a 23 cm paddle mesh (a round handle and a flat blade) into the
-temporary directory and registers it as ``grid-paddle`` with ``Tool.from_mesh``.
+temporary directory and registers it as ``grid-paddle`` with ``tools.from_mesh``.
 """
 
 import tempfile
@@ -25,7 +25,7 @@ def _paddle_mesh() -> Path:
     return path
 
 
-PADDLE = tools.Tool.from_mesh(
+PADDLE = tools.from_mesh(
     _paddle_mesh(),
     name=NAME,
     grasp=grasp_pose([0.0, 0.0, 0.07], approach=[0, -1, 0], closing=[1, 0, 0]),

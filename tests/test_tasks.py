@@ -133,6 +133,26 @@ def test_peg_holds_against_light_loads_and_moves_under_a_firm_press():
     assert firm.score == pytest.approx(1000 * task.max_depth, abs=1.0)
 
 
+def test_hammer_performance_is_the_papers_binary_and_the_depth_stays_graded():
+    """Paper Sec. 5.3: "whether the peg was pressed any lower"; depth stays in info and reward."""
+    scene, data, layout = fresh("hammer")
+    task, objects = scene.task, scene.objects
+    slide = scene.model.joint(task.prefixed("peg_slide")).qposadr[0]
+    threshold = tasks.hammer.PRESSED_THRESHOLD
+    for depth, pressed in [(0.0, 0.0), (0.5 * threshold, 0.0), (0.005, 1.0), (task.max_depth, 1.0)]:
+        data.qpos[slide] = -depth
+        mujoco.mj_forward(scene.model, data)
+        metric = objects.metric(data, layout)
+        assert metric.performance == pressed == metric.extras["pressed"], depth
+        assert metric.score == pytest.approx(1000.0 * depth)
+        assert metric.extras["depth_fraction"] == pytest.approx(depth / task.max_depth)
+        terms = objects.reward_terms(data, layout, objects.peg_top(data), metric)
+        assert terms["performance"] == pytest.approx(
+            task.reward.performance * depth / task.max_depth
+        )
+        assert terms["success"] == task.reward.success * pressed
+
+
 @pytest.mark.parametrize("task", tasks.names())
 def test_waypoints_follow_the_layout_and_carry_valid_constraints(task):
     config = tasks.make(task)

@@ -9,6 +9,7 @@ import pytest
 import trimesh
 
 from tooltransfer_env import geometry, tools
+from tooltransfer_env import scene as scenes
 from tooltransfer_env.tools import designs, meshes, registry
 from tooltransfer_env.tools.metadata import read_metadata
 from tooltransfer_env.tools.tool import check_inertia, same_tool
@@ -45,6 +46,27 @@ def test_unknown_tool_lists_the_valid_ones():
         tools.get("spoon")
     for name in tools.BUILTIN_TOOLS:
         assert name in str(error.value)
+
+
+def test_a_tool_name_that_is_not_a_string_is_refused_where_it_is_looked_up():
+    for bad in (None, 3, ["hammer"]):
+        with pytest.raises(TypeError, match=r"a tool name must be a string; got .* valid tools: "):
+            tools.get(bad)
+    with pytest.raises(TypeError, match=r"got NoneType None; valid tools: .*hammer"):
+        scenes.scene("hook", None)  # the environments resolve their tool here
+
+
+@pytest.mark.parametrize("bad", ["my/ladle", "../ladle", "ladle tool", ".ladle", "a\\b", "", "é"])
+def test_a_tool_name_that_is_not_path_safe_is_refused_with_what_is_allowed(bad, monkeypatch):
+    """A name goes into file names (corrections, grid records) and the MuJoCo prefix ``name/``."""
+    monkeypatch.setattr(registry, "_tools", dict(registry._tools))  # forget it afterwards
+    with pytest.raises(ValueError, match=r"is not allowed: use letters, digits, '.', '_' and '-'"):
+        tools.register(dataclasses.replace(tools.get("hammer"), name=bad, role="user"))
+    assert bad not in tools.names()
+    good = tools.register(
+        dataclasses.replace(tools.get("hammer"), name="my_ladle-2.b", role="user")
+    )
+    assert tools.get("my_ladle-2.b") is good
 
 
 def test_unknown_task_lists_the_valid_ones(tool):

@@ -23,9 +23,15 @@ def test_render_tool_draws_the_tool_and_places_every_label_in_the_panel():
     width, height = picture.PANEL_SIZE
     assert image.shape == (height, width, 3)
     assert np.ptp(image.reshape(-1, 3), axis=0).max() > 100  # not a blank frame
-    assert sorted(label for label, _ in labels) == sorted(
-        [f"{name} ({task})" for task, name in tool.task_tooltips.items()] + ["TCP"]
-    )
+    expected = ["TCP", "back (hook)", "bristles (sweep)", "end (hammer)"]
+    assert sorted(label for label, _ in labels) == expected
+    # A tooltip two tasks share is drawn once, labelled with both.
+    _, mug_labels = picture.render_tool(tools.get("mug"))
+    assert sorted(label for label, _ in mug_labels) == [
+        "TCP",
+        "bottom (hammer)",
+        "rim (hook, sweep)",
+    ]
     for _, (column, row) in labels:
         assert 0 <= column < width and 0 <= row < height
 

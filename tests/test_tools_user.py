@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 from pathlib import Path
 
 import mujoco
@@ -60,7 +61,7 @@ def _from_mesh(path: Path, name: str, **overrides) -> tools.Tool:
         "mass": 0.12,
     }
     arguments.update(overrides)
-    return tools.Tool.from_mesh(path, **arguments)
+    return tools.from_mesh(path, **arguments)
 
 
 def test_a_mesh_made_on_the_fly_becomes_a_registered_tool_the_arm_can_hold(tmp_path, private_cache):
@@ -176,3 +177,43 @@ def test_a_grasp_that_holds_nothing_is_refused(tmp_path):
     far = grasp_pose([0.3, 0.0, 0.07], approach=[0, -1, 0], closing=[1, 0, 0])
     with pytest.raises(ValueError, match=r"^grasp check failed"):
         _from_mesh(path, "test-far-grasp", grasp=far)
+
+
+def _write_fine_ball(tmp_path: Path) -> Path:
+    """A 6 cm ball of 20,480 faces (a subdivided icosphere): a stand-in for a dense scan."""
+    path = tmp_path / "ball.stl"
+    trimesh.creation.icosphere(subdivisions=5, radius=0.03).export(path)
+    return path
+
+
+BALL_GRASP = grasp_pose([0.0, 0.0, 0.0], approach=[0, -1, 0], closing=[1, 0, 0])
+
+
+def test_a_mesh_over_max_faces_is_simplified_and_says_so(tmp_path, caplog):
+    path = _write_fine_ball(tmp_path)
+    with caplog.at_level(logging.WARNING, logger=user.__name__):
+        tool = _from_mesh(path, "test-fine-ball", grasp=BALL_GRASP, max_faces=2000)
+    assert "ball.stl has 20480 faces, more than max_faces=2000" in caplog.text
+    assert "max_faces=None" in caplog.text  # the option to keep every face
+    visual = user.meshes.read_obj(tool.visual_mesh)
+    assert len(visual.faces) <= 2000 and visual.is_watertight
+    assert visual.volume == pytest.approx(trimesh.load(path).volume, rel=0.02)
+    assert tool.handle_width == pytest.approx(0.06, abs=1e-3)
+
+
+def test_max_faces_none_keeps_every_face_after_a_log_line_with_the_expected_wait(tmp_path, caplog):
+    path = _write_fine_ball(tmp_path)
+    with caplog.at_level(logging.WARNING, logger=user.__name__):
+        tool = _from_mesh(path, "test-full-ball", grasp=BALL_GRASP, max_faces=None, register=False)
+    assert len(user.meshes.read_obj(tool.visual_mesh).faces) == 20480
+    assert "decomposing ball.stl (20480 faces) with CoACD: expect about 6 s" in caplog.text
+    assert user.DEFAULT_MAX_FACES == 20_000  # the stated limit
+
+
+def test_a_bad_max_faces_or_tool_name_is_refused_before_any_work(tmp_path, private_cache):
+    path = _write_fine_ball(tmp_path)
+    with pytest.raises(ValueError, match=r"max_faces must be an integer >= 4 or None; got 2\.5"):
+        _from_mesh(path, "test-ball", grasp=BALL_GRASP, max_faces=2.5)
+    with pytest.raises(ValueError, match="tool name 'my/ball' is not allowed"):
+        _from_mesh(path, "my/ball", grasp=BALL_GRASP)
+    assert not private_cache.exists()  # nothing was decomposed

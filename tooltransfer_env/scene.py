@@ -67,7 +67,7 @@ _CACHE: dict[tuple[Task, Tool], Scene] = {}
 def scene(task: str | Task, tool: str | Tool) -> Scene:
     """The compiled scene of ``task`` with ``tool`` (names or objects), from the cache if built."""
     task = tasks.make(task)
-    tool = tools.get(tool) if isinstance(tool, str) else tool
+    tool = tools.resolve(tool)  # a name that is not a string fails here, not in MjSpec
     key = (task, tool)
     if key not in _CACHE:
         _CACHE[key] = _compile(task, tool)

@@ -56,10 +56,11 @@ class ToolTransferEnv(gym.Env):
     |          | target mark at x 0.45 m               | the target, cm        | clipped to [0, 1]|
     | "sweep"  | 8×22×8 cm yellow box (static, turned  | pom-poms no longer on | swept / 10       |
     |          | 30°), 10 soft pom-poms (r 1.2 cm, 2 g)| the box top           |                  |
-    | "hammer" | peg on a slide joint in a holder,     | depth pressed, mm;    | depth / 30 mm    |
-    |          | held by 15 N friction, 30 mm travel   | ``info["pressed"]``   |                  |
+    | "hammer" | peg on a slide joint in a holder,     | depth pressed, mm     | 1 if pressed     |
+    |          | held by 15 N friction, 30 mm travel   |                       | lower by > 1 mm  |
 
-    ``info["pressed"]`` is the paper's binary hammer metric (pressed lower by more than 1 mm).
+    The hammer's ``performance`` is the paper's binary metric (also ``info["pressed"]``); the
+    graded depth / 30 mm is ``info["depth_fraction"]``.
 
     ## Action space
 
@@ -107,8 +108,10 @@ class ToolTransferEnv(gym.Env):
     A dense shaped reward ``performance·p − reach·d + success·[p ≥ 0.85]`` (weights in the task
     configuration's ``reward``), where ``p`` is the normalized performance and ``d`` the distance
     (m) from the task tooltip to the task's focus point (behind the box; the pom-poms still on
-    top; the peg top). The terms are in ``info["reward_performance"]``, ``info["reward_reach"]``
-    and ``info["reward_success"]`` and sum to the reward.
+    top; the peg top). For the hammer the ``performance`` term uses the graded depth fraction,
+    so a partial press earns reward although its performance is 0 or 1. The terms are in
+    ``info["reward_performance"]``, ``info["reward_reach"]`` and ``info["reward_success"]`` and
+    sum to the reward.
 
     ## Starting state
 
@@ -127,7 +130,8 @@ class ToolTransferEnv(gym.Env):
     ## Info
 
     ``score``, ``performance``, ``success`` (``performance >= 0.85``), the task's extras
-    (hook ``initial_distance_cm``; hammer ``pressed``), ``reward_<term>``, ``tooltip_position``.
+    (hook ``initial_distance_cm``; hammer ``pressed``, ``depth_fraction``), ``reward_<term>``,
+    ``tooltip_position``.
 
     ## Arguments
 
@@ -147,7 +151,13 @@ class ToolTransferEnv(gym.Env):
 
     ## Version history
 
-    - v0: initial release.
+    - v0: initial release (unreleased development series: changes are listed here and keep
+      the id until the first published release).
+    - v0, tools and metrics after the paper (issue 12): the hammer's ``performance`` is the
+      paper's binary "pressed any lower" (was depth / 30 mm, now ``info["depth_fraction"]``
+      and the reward's performance term); the built-in tools' task tooltips follow real use
+      (paintbrush bristles, spatula blade tip and mug rim each hook and sweep; scrub-brush
+      back hooks and hammers), which changes every demonstration with those tools.
     """
 
     metadata = {"render_modes": list(RENDER_MODES), "render_fps": 50}  # noqa: RUF012

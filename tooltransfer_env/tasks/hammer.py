@@ -3,9 +3,12 @@
 A peg stands in a holder block, on a vertical slide joint whose friction (``frictionloss``)
 holds it against the tool's weight and light touches: only a firm press or a strike moves it,
 and the joint's range stops it at the maximum depth. The holder is a mocap body so the reset
-can move it without touching the shared model. Metric (paper Sec. 5.3): whether the peg was
-pressed any lower (the paper's binary, reported as ``extras["pressed"]``) and how far (mm).
-Normalized: depth / maximum depth.
+can move it without touching the shared model. Metric (paper Sec. 5.3): "a binary metric of
+whether the peg was pressed any lower from its initial position". ``performance`` is that
+binary: 1 when the peg is lower than at reset by more than :data:`PRESSED_THRESHOLD`, else 0
+(also ``extras["pressed"]``). The graded depth stays available: ``score`` is the depth in mm,
+``extras["depth_fraction"]`` is depth / maximum depth, and the dense reward's performance term
+uses that fraction, so an RL agent is rewarded for a partial press.
 """
 
 from __future__ import annotations
@@ -32,8 +35,12 @@ from tooltransfer_env.tools.frames import frame_pose
 
 _HOLDER_RGBA = (0.55, 0.4, 0.25, 1.0)
 _PEG_RGBA = (0.85, 0.15, 0.15, 1.0)
-_PRESSED_THRESHOLD = 0.001
-"""Depth (m) beyond which the peg counts as pressed lower (the binary metric)."""
+PRESSED_THRESHOLD = 0.001
+"""Depth (m) beyond which the peg counts as pressed lower (the binary metric).
+
+1 mm: far above the creep of the friction-held peg under a resting tool (none: the friction
+constraint is near-hard), far below the 30 mm travel; "any lower" as a measurable amount.
+"""
 _STRIKE_DOWN = np.array([0.0, 0.0, -1.0])
 
 
@@ -210,10 +217,19 @@ class HammerScene(TaskScene):
         data.qvel[self._qvel] = 0.0
 
     def metric(self, data: mujoco.MjData, layout: HammerLayout) -> Metric:
-        """Depth pressed (mm), depth / max depth, and the binary ``pressed``."""
-        depth = self.depth(data) if self.depth(data) > 0.0 else 0.0
-        performance = float(min(depth / self.task.max_depth, 1.0))
-        return Metric(1000.0 * depth, performance, {"pressed": float(depth > _PRESSED_THRESHOLD)})
+        """Depth pressed (mm); performance the paper's binary ``pressed``; the graded fraction."""
+        depth = max(self.depth(data), 0.0)
+        pressed = float(depth > PRESSED_THRESHOLD)
+        fraction = min(depth / self.task.max_depth, 1.0)
+        return Metric(1000.0 * depth, pressed, {"pressed": pressed, "depth_fraction": fraction})
+
+    def reward_terms(
+        self, data: mujoco.MjData, layout: HammerLayout, tooltip: Array, metric: Metric
+    ) -> dict[str, float]:
+        """The base terms, with the graded depth fraction in place of the binary performance."""
+        terms = super().reward_terms(data, layout, tooltip, metric)
+        terms["performance"] = self.task.reward.performance * metric.extras["depth_fraction"]
+        return terms
 
     def focus(self, data: mujoco.MjData, layout: HammerLayout) -> Array:
         """The peg top."""

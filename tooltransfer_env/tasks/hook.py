@@ -209,20 +209,8 @@ class HookScene(TaskScene):
         joint = self.id(mujoco.mjtObj.mjOBJ_JOINT, "box_joint")
         self._qpos = slice(model.jnt_qposadr[joint], model.jnt_qposadr[joint] + 7)
         self._qvel = slice(model.jnt_dofadr[joint], model.jnt_dofadr[joint] + 6)
-        self._target = np.array([task.target_x, task.target_y, 0.0])
         self._behind = np.array([task.box_half_size[0], 0.0, 0.0])
-        self._inverse = np.zeros(4)
-        self._vector = np.zeros(3)
-        self._offset = np.zeros(3)
         self._initial: tuple[HookLayout | None, float] = (None, 0.0)  # last layout's d₀
-
-    def _distance(self, box: Array) -> float:
-        """``HookTask.edge_distance`` of the box pose ``box`` without allocations."""
-        self._target[2] = box[2]
-        np.subtract(self._target, box[:3], out=self._offset)
-        mujoco.mju_negQuat(self._inverse, box[3:])
-        mujoco.mju_rotVecQuat(self._vector, self._offset, self._inverse)
-        return _outside(self._vector, self.task.box_half_size)
 
     def apply(self, data: mujoco.MjData, layout: HookLayout) -> None:
         """Put the box at its layout pose, at rest."""
@@ -234,7 +222,7 @@ class HookScene(TaskScene):
         if self._initial[0] is not layout:
             self._initial = (layout, self.task.edge_distance(self.task.box_pose(layout)))
         initial = self._initial[1]
-        distance = self._distance(data.qpos[self._qpos])
+        distance = self.task.edge_distance(data.qpos[self._qpos])
         performance = min(max(1.0 - distance / initial, 0.0), 1.0) if initial > 0 else 1.0
         return Metric(100.0 * distance, performance, {"initial_distance_cm": 100.0 * initial})
 

@@ -229,7 +229,10 @@ class SweepScene(TaskScene):
 
     def on_top(self, data: mujoco.MjData) -> Array:
         """Which pom-poms still lie on the box top (centre above the top, inside its footprint)."""
-        local = self.local(data)
+        return self._on_top(self.local(data))
+
+    def _on_top(self, local: Array) -> Array:
+        """:meth:`on_top` of pom-pom centres already in the box frame (the metric's one test)."""
         return ((local >= self._low) & (local <= self._high)).all(axis=1)
 
     def apply(self, data: mujoco.MjData, layout: SweepLayout) -> None:
@@ -246,7 +249,7 @@ class SweepScene(TaskScene):
     def focus(self, data: mujoco.MjData, layout: SweepLayout) -> Array:
         """Upstream side of the pom-poms still on top (the box's far end once all are off)."""
         local = self.local(data)
-        remaining = local[((local >= self._low) & (local <= self._high)).all(axis=1)]
+        remaining = local[self._on_top(local)]
         if len(remaining) == 0:
             point = np.array([0.0, self._low[1], self.task.top])
         else:

@@ -30,8 +30,22 @@ from tooltransfer_env.tools.registry import (
     get,
     names,
     register,
+    resolve,
 )
 from tooltransfer_env.tools.tool import ROLES, TASKS, Tool
+
+
+def __getattr__(name: str):
+    """Import ``tools.from_mesh`` on first use.
+
+    It needs trimesh and CoACD, which loading the built-in tools does not.
+    """
+    if name == "from_mesh":
+        from tooltransfer_env.tools.user import from_mesh
+
+        return from_mesh
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 __all__ = [
     "BUILTIN_TOOLS",
@@ -45,9 +59,11 @@ __all__ = [
     "attach_tool",
     "close_fingers",
     "finger_position",
+    "from_mesh",
     "get",
     "names",
     "register",
+    "resolve",
     "tool_body_name",
     "tooltip_relation",
     "tooltip_relation_angle",

@@ -1,18 +1,50 @@
 """The five built-in tools as designs: solid parts at real sizes, grasp and tooltip frames.
 
-Frames follow :mod:`tooltransfer_env.tools.frames`.  Each design differs from the others in
-where and how the gripper holds it and where its tooltips sit, so that moving a task from one
-tool to another needs a real transform:
+Frames follow :mod:`tooltransfer_env.tools.frames`.  Each tool is used the way a person uses
+that object for each task (paper Fig. 2 and 11: the robot hooks and sweeps with the
+paintbrush's bristle end and hammers with its base), and one working surface serves
+several tasks where real use does:
 
-============  ==================  ==========================  =========================
-tool          hammer tooltip      sweep tooltip               hook tooltip
-============  ==================  ==========================  =========================
-paintbrush    handle butt         bristle tip (back face)     bristle side (front face)
-hammer        head face           head side                   claw tip
-spatula       blade face (under)  blade edge (under, front)   blade corner (top side)
-mug           bottom              side wall (near the base)   rim (opposite the handle)
-scrub-brush   end face            bristle face (near the end) back (near the end)
-============  ==================  ==========================  =========================
+===========  ======  ===========================  ==========================================
+tool         task    part used (tooltip)          why
+===========  ======  ===========================  ==========================================
+paintbrush   hook    bristles, near face          the working end (Fig. 2); the face on the
+                                                  hand's side drags the box back
+paintbrush   sweep   bristles, far face           the bristle end sweeps (Fig. 11), its far
+                                                  face leading; the near face, hand leading,
+                                                  swept 0.80 of the pom-poms (seeds 0-4)
+paintbrush   hammer  butt of the handle           Fig. 11: its base hammers; the hard end
+hammer       hook    claw tip                     the claw is the hammer's hook (nail puller)
+hammer       sweep   head side (cheek)            the widest flat face, 11 cm along the head
+hammer       hammer  face                         what a hammer strikes with
+spatula      hook    blade tip (top face)         a turner's blade reaches over and pulls
+                                                  like a hoe
+spatula      sweep   blade tip (same face)        the same blade pushes crumbs along
+spatula      hammer  blade underside              pressing flat is a turner's job (a burger)
+mug          hook    rim (lip opposite handle)    the lip catches behind the box like a scoop
+mug          sweep   rim (same lip)               a cup scoops crumbs with its rim
+mug          hammer  bottom                       the flat, hard base is what people knock
+                                                  with
+scrub-brush  hook    back (near the free end)     the flat wooden back pulls; it faces the
+                                                  hand, which stays on the robot's side
+scrub-brush  sweep   bristles (near the end)      a brush sweeps with its bristles
+scrub-brush  hammer  end face of the free end     held at one end like a stick, its hard far
+                                                  end strikes; the hand covers the back, and
+                                                  the bristles would only squash
+===========  ======  ===========================  ==========================================
+
+**Grasps.**  Every tool is held by its handle in the fingers' closing direction, as a person
+would hand it to the robot, and every handle fits the 85 mm stroke of the Robotiq-2F-85-like
+gripper: the paintbrush mid-handle across its 19 mm width, the hammer 7.5 cm from the butt, the
+spatula 5 cm from the butt across its 24 mm handle.  The paper's replacement tools were handed
+over "already grasping", so their grasps are a choice: the mug by its loop handle at the upper
+outer bend (13 mm tube), the way a person holds a mug; the scrub-brush across its 6 cm width
+at one end, the free end working, as a hand holds a brush with no handle.
+
+**Approach axis (paper Eq. 13 ray).**  A handle is gripped from the side, so the approach
+axis runs across the handle and the working tooltips lie 8-21 cm off it: paintbrush bristles
+15 cm (butt 9 cm), hammer 17-18 cm, spatula 17-21 cm, mug rim 9 cm (bottom 0.8 cm: on the
+axis), scrub-brush 5-8 cm.
 
 Sizes follow the real objects: a 25 cm paintbrush with a flat bristle block, a 30 cm claw
 hammer (steel head, hickory handle), a 28 cm nylon turner with a cranked neck, a 10 cm mug
@@ -111,24 +143,25 @@ def paintbrush() -> ToolDesign:
         Part(_box([0.028, 0.013, 0.03], [0.0, 0.0, 0.175]), SHEET_METAL_FERRULE, "ferrule"),
         Part(bristles, PACKED_BRISTLES, "bristles"),
     )
-    # Tooltips on the two wide bristle faces, 1 cm above the tip; the faces lean by the taper.
+    # The working end: the two wide bristle faces, 1 cm above the tip; they lean by the taper.
+    # The face on the hand's (+y) side pulls a box; the far face leads a sweep.
     tooltip_z = tip_z - 0.01
     taper = (half_thick_base - half_thick_tip) / (tip_z - base_z)
     face_y = half_thick_tip + taper * (tip_z - tooltip_z)
     tooltips = {
         # On the handle's axis the hand gives no tangent: +x is the bristles' wide axis.
         "butt": frame_pose([0.0, 0.0, 0.0], [0.0, 0.0, -1.0], [1.0, 0.0, 0.0]),
-        "bristle_side": frame_pose([0.0, face_y, tooltip_z], [0.0, 1.0, taper], [0, 0, 1]),
-        "bristle_tip": frame_pose([0.0, -face_y, tooltip_z], [0.0, -1.0, taper], [0, 0, 1]),
+        "bristles_near": frame_pose([0.0, face_y, tooltip_z], [0.0, 1.0, taper], [0, 0, 1]),
+        "bristles_far": frame_pose([0.0, -face_y, tooltip_z], [0.0, -1.0, taper], [0, 0, 1]),
     }
     return ToolDesign(
         name="paintbrush",
-        description="25 cm flat paintbrush (source tool): butt hammers, bristles sweep and hook",
+        description="25 cm flat paintbrush (source tool): bristles hook and sweep, butt hammers",
         role="source",
         parts=parts,
         grasp=grasp_pose([0.0, 0.0, 0.09], approach=[0.0, -1.0, 0.0], closing=[1.0, 0.0, 0.0]),
         tooltips=tooltips,
-        task_tooltips={"hook": "bristle_side", "sweep": "bristle_tip", "hammer": "butt"},
+        task_tooltips={"hook": "bristles_near", "sweep": "bristles_far", "hammer": "butt"},
         coacd_threshold=0.02,
         coacd_max_pieces=8,
         rgba=(0.86, 0.56, 0.26, 1.0),
@@ -230,25 +263,24 @@ def spatula() -> ToolDesign:
     )
     half = 0.5 * blade_thickness
     tooltips = {
-        "blade_face": frame_pose(
+        # The flat underside, mid-blade: it presses the way a turner flattens a burger.
+        "blade_under": frame_pose(
             blade_start + 0.5 * blade_length * along - half * normal, -normal, along
         ),
-        "blade_edge": frame_pose(front - 0.008 * along - half * normal, -normal, along),
-        "blade_corner": frame_pose(
-            front - 0.008 * along + [0.03, 0.0, 0.0] + half * normal, normal, along
-        ),
+        # The top face just behind the front edge, mid-width: it pulls and pushes like a hoe.
+        "blade_tip": frame_pose(front - 0.008 * along + half * normal, normal, along),
     }
     tilt = np.radians(15.0)
     arm = np.cos(tilt) * normal - np.sin(tilt) * along
     return ToolDesign(
         name="spatula",
-        description="28 cm nylon turner (source tool): blade face hammers, edge sweeps, "
-        "corner hooks",
+        description="28 cm nylon turner (source tool): blade tip hooks and sweeps, "
+        "blade underside hammers",
         role="source",
         parts=parts,
         grasp=grasp_pose([0.0, 0.0, 0.05], approach=-arm, closing=[-1.0, 0.0, 0.0]),
         tooltips=tooltips,
-        task_tooltips={"hook": "blade_corner", "sweep": "blade_edge", "hammer": "blade_face"},
+        task_tooltips={"hook": "blade_tip", "sweep": "blade_tip", "hammer": "blade_under"},
         coacd_threshold=0.02,
         coacd_max_pieces=8,
         rgba=(0.78, 0.22, 0.16, 1.0),
@@ -281,20 +313,20 @@ def mug() -> ToolDesign:
     rim_x = -0.5 * (radius + inner_radius)
     tooltips = {
         "bottom": frame_pose([0.0, 0.0, 0.0], [0.0, 0.0, -1.0], [-1.0, 0.0, 0.0]),
-        "side_wall": frame_pose([-radius, 0.0, 0.012], [-1.0, 0.0, 0.0], [0.0, 0.0, -1.0]),
+        # The lip opposite the handle, the opening facing the work: it scoops.
         "rim": frame_pose([rim_x, 0.0, height], [0.0, 0.0, 1.0], [-1.0, 0.0, 0.0]),
     }
     bend = np.radians(45.0)
     outward = np.array([np.cos(bend), 0.0, np.sin(bend)])
     return ToolDesign(
         name="mug",
-        description="10 cm ceramic mug held by its handle (replacement tool): bottom hammers, "
-        "side wall sweeps, rim hooks",
+        description="10 cm ceramic mug held by its handle (replacement tool): rim hooks and "
+        "sweeps, bottom hammers",
         role="replacement",
         parts=parts,
         grasp=grasp_pose(loop_centre + loop_radius * outward, approach=-outward, closing=[0, 1, 0]),
         tooltips=tooltips,
-        task_tooltips={"hook": "rim", "sweep": "side_wall", "hammer": "bottom"},
+        task_tooltips={"hook": "rim", "sweep": "rim", "hammer": "bottom"},
         coacd_threshold=0.04,
         coacd_max_pieces=20,
         rgba=(0.28, 0.46, 0.78, 1.0),
@@ -313,22 +345,25 @@ def scrub_brush() -> ToolDesign:
     pad = _box([0.14, 0.05, 0.02], [0.0, 0.0, -0.01])
     parts = (Part(back, LIGHT_WOOD, "wood"), Part(pad, BRISTLE_PAD, "bristles"))
     tooltips = {
-        # On the body's axis the hand gives no tangent: +x points to the bristle side.
-        "end": frame_pose([-length / 2, 0.0, 0.5 * back_height], [-1.0, 0.0, 0.0], [0, 0, -1]),
-        "bristle_face": frame_pose([-0.06, 0.0, -0.02], [0.0, 0.0, -1.0], [-1.0, 0.0, 0.0]),
+        # The bristle pad near the free end: it sweeps.
+        "bristles": frame_pose([-0.06, 0.0, -0.02], [0.0, 0.0, -1.0], [-1.0, 0.0, 0.0]),
+        # The flat wooden back near the free end: it pulls.
         "back": frame_pose([-0.065, 0.0, back_height], [0.0, 0.0, 1.0], [-1.0, 0.0, 0.0]),
+        # The wooden end face of the free end: it strikes.  On the body's axis the hand gives
+        # no tangent: +x points to the bristle side.
+        "end": frame_pose([-length / 2, 0.0, 0.5 * back_height], [-1.0, 0.0, 0.0], [0, 0, -1]),
     }
     tilt = np.radians(40.0)
     arm = np.array([np.cos(tilt), 0.0, np.sin(tilt)])
     return ToolDesign(
         name="scrub-brush",
-        description="15 x 6 cm scrub-brush (replacement tool): end hammers, bristles sweep, "
-        "back hooks",
+        description="15 x 6 cm scrub-brush (replacement tool): back hooks, bristles sweep, "
+        "end hammers",
         role="replacement",
         parts=parts,
         grasp=grasp_pose([0.05, 0.0, 0.5 * back_height], approach=-arm, closing=[0, -1, 0]),
         tooltips=tooltips,
-        task_tooltips={"hook": "back", "sweep": "bristle_face", "hammer": "end"},
+        task_tooltips={"hook": "back", "sweep": "bristles", "hammer": "end"},
         coacd_threshold=0.05,
         coacd_max_pieces=4,
         rgba=(0.62, 0.42, 0.22, 1.0),

@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from tooltransfer_env import geometry
-from tooltransfer_env.tools.registry import get
+from tooltransfer_env.tools.registry import resolve
 from tooltransfer_env.tools.tool import Tool
 
 DEFAULT_SIMILAR_TOLERANCE_DEG = 30.0
@@ -32,17 +32,13 @@ still meets the peg top).
 """
 
 
-def _tool(tool: Tool | str) -> Tool:
-    return get(tool) if isinstance(tool, str) else tool
-
-
 def true_transform(task: str, source: Tool | str, replacement: Tool | str) -> np.ndarray:
     """The EE-frame transform ``X`` with ``P ∘ X`` (replacement) ≡ ``P`` (source) for ``task``.
 
     Commanding ``P ∘ X`` with the replacement tool puts its ``task`` tooltip exactly where
     the source tool's ``task`` tooltip is under ``P``, for every EE pose ``P``.
     """
-    source, replacement = _tool(source), _tool(replacement)
+    source, replacement = resolve(source), resolve(replacement)
     return geometry.compose(
         source.tooltip_in_tcp(task), geometry.inverse(replacement.tooltip_in_tcp(task))
     )
@@ -50,7 +46,7 @@ def true_transform(task: str, source: Tool | str, replacement: Tool | str) -> np
 
 def tooltip_relation(tool: Tool | str, task1: str, task2: str) -> np.ndarray:
     """Rotation (unit quaternion) of ``task2``'s tooltip in the frame of ``task1``'s tooltip."""
-    tool = _tool(tool)
+    tool = resolve(tool)
     first, second = tool.tooltip(task1), tool.tooltip(task2)
     return geometry.canonical(geometry.multiply(geometry.conjugate(first[3:]), second[3:]))
 

@@ -113,6 +113,12 @@ def check_display() -> None:
         )
 
 
+def task_label(tool: Tool, tooltip: str) -> str:
+    """``"<tooltip> (<tasks that use it>)"``: one label for a tooltip several tasks share."""
+    tasks = [task for task, name in tool.task_tooltips.items() if name == tooltip]
+    return f"{tooltip} ({', '.join(tasks)})"
+
+
 def render_tool(tool: Tool) -> tuple[np.ndarray, list[tuple[str, np.ndarray]]]:
     """One panel: the image and the (label, pixel position) of each drawn frame."""
     check_display()
@@ -123,8 +129,8 @@ def render_tool(tool: Tool) -> tuple[np.ndarray, list[tuple[str, np.ndarray]]]:
     tcp_pose = np.concatenate([data.site_xpos[tcp], np.empty(4)])
     mujoco.mju_mat2Quat(tcp_pose[3:], data.site_xmat[tcp])
     frames = [
-        (f"{name} ({task})", geometry.compose(tool_pose, tool.tooltips[name]))
-        for task, name in tool.task_tooltips.items()
+        (task_label(tool, name), geometry.compose(tool_pose, tool.tooltips[name]))
+        for name in dict.fromkeys(tool.task_tooltips.values())
     ]
     frames.append(("TCP", tcp_pose))
     points = np.array([pose[:3] for _, pose in frames])
@@ -181,7 +187,7 @@ def picture(path: Path, tool_names: Sequence[str] | None = None) -> Path:
         "            the direction it acts on the object\n"
         "  x (red):  along the surface, away from the hand\n"
         "  y (green): z × x\n\n"
-        "Label: tooltip name (task that uses it).\n"
+        "Label: tooltip name (the tasks that use it).\n"
         "TCP: the gripper's tool centre point\n"
         "(z approach, y finger closing).",
         fontsize=11,

@@ -1,8 +1,9 @@
 """The tool registry: the five built-in tools (loaded from ``models/tools``) and user tools.
 
 Environments look tools up here by name, so a tool registered with :func:`register` (or
-:meth:`Tool.from_mesh`) is accepted everywhere a built-in tool is.  Registration lives in the
-process that made it: a worker process of a parallel run must register its user tools too.
+:func:`tooltransfer_env.tools.from_mesh`) is accepted everywhere a built-in tool is.
+Registration lives in the process that made it: a worker process of a parallel run must
+register its user tools too.
 """
 
 from __future__ import annotations
@@ -40,9 +41,22 @@ def names() -> tuple[str, ...]:
 
 
 def get(name: str) -> Tool:
-    """The tool called ``name``; an unknown name raises ``ValueError`` listing the valid ones."""
+    """The tool called ``name``; an unknown name raises ``ValueError`` listing the valid ones.
+
+    A name that is not a string (``None``, a number) raises ``TypeError`` listing them too.
+    """
     _load_builtins()
+    if not isinstance(name, str):
+        raise TypeError(
+            f"a tool name must be a string; got {type(name).__name__} {name!r}; valid tools: "
+            f"{', '.join(sorted(_tools))}"
+        )
     return _tools[check_choice("tool", name, _tools)]
+
+
+def resolve(tool: Tool | str) -> Tool:
+    """``tool`` itself if it is a :class:`Tool`, else the registered tool of that name."""
+    return tool if isinstance(tool, Tool) else get(tool)
 
 
 def register(tool: Tool, *, replace: bool = False) -> Tool:

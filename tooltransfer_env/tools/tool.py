@@ -8,6 +8,7 @@ environment cannot be changed behind the registry's back.  Frames follow
 from __future__ import annotations
 
 import dataclasses
+import re
 from collections.abc import Mapping
 from pathlib import Path
 
@@ -25,6 +26,13 @@ ROLES: tuple[str, ...] = ("source", "replacement", "user")
 
 DEFAULT_RGBA = (0.6, 0.6, 0.62, 1.0)
 
+NAME_PATTERN = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]*")
+"""Allowed tool names: letters, digits, ``.``, ``_`` and ``-``, starting with a letter or digit.
+
+A tool's name becomes part of file names (correction matrices, the grid's records) and of the
+MuJoCo element prefix ``<name>/``, so it must be safe in a path and contain no ``/``.
+"""
+
 MAX_HANDLE_WIDTH = 0.085
 """The gripper's stroke (m): a handle wider than this cannot be held."""
 
@@ -39,6 +47,16 @@ def _frozen(array: ArrayLike, shape: tuple[int, ...], what: str) -> np.ndarray:
 
 def _frozen_pose(pose: ArrayLike, what: str) -> np.ndarray:
     return _frozen(geometry.as_pose(pose, what), (geometry.POSE_SIZE,), what)
+
+
+def check_tool_name(name: object) -> str:
+    """Return ``name`` if it is an allowed tool name (:data:`NAME_PATTERN`); else raise."""
+    if not isinstance(name, str) or not NAME_PATTERN.fullmatch(name):
+        raise ValueError(
+            f"tool name {name!r} is not allowed: use letters, digits, '.', '_' and '-', "
+            "starting with a letter or digit (no '/', spaces or other path characters)"
+        )
+    return name
 
 
 def check_inertia(mass: float, inertia: np.ndarray, what: str) -> None:
@@ -93,11 +111,8 @@ class Tool:
     rgba: tuple[float, float, float, float] = DEFAULT_RGBA
 
     def __post_init__(self) -> None:
+        check_tool_name(self.name)
         what = f"tool {self.name!r}"
-        if not self.name or self.name != self.name.strip():
-            raise ValueError(
-                f"tool name must be non-empty without surrounding spaces; got {self.name!r}"
-            )
         check_choice("role", self.role, ROLES)
         set_field = object.__setattr__  # the dataclass is frozen; normalize once, here
         set_field(self, "visual_mesh", Path(self.visual_mesh))
@@ -147,43 +162,6 @@ class Tool:
     def tooltip_in_tcp(self, task: str) -> np.ndarray:
         """Pose of ``task``'s tooltip in the TCP frame: ``grasp ∘ tooltip``."""
         return geometry.compose(self.grasp, self.tooltip(task))
-
-    @classmethod
-    def from_mesh(
-        cls,
-        path: str | Path,
-        *,
-        name: str,
-        grasp: ArrayLike,
-        tooltips: Mapping[str, ArrayLike],
-        task_tooltips: Mapping[str, str],
-        mass: float,
-        handle_width: float | None = None,
-        description: str = "",
-        rgba: tuple[float, float, float, float] = DEFAULT_RGBA,
-        register: bool = True,
-        replace: bool = False,
-    ) -> Tool:
-        """Build a user tool from a mesh file (OBJ/STL/PLY) and register it.
-
-        See :func:`tooltransfer_env.tools.user.tool_from_mesh` for the arguments, the
-        validation, the CoACD decomposition and the cache.
-        """
-        from tooltransfer_env.tools.user import tool_from_mesh  # user.py builds on this module
-
-        return tool_from_mesh(
-            path,
-            name=name,
-            grasp=grasp,
-            tooltips=tooltips,
-            task_tooltips=task_tooltips,
-            mass=mass,
-            handle_width=handle_width,
-            description=description,
-            rgba=rgba,
-            register=register,
-            replace=replace,
-        )
 
 
 def same_tool(a: Tool, b: Tool) -> bool:

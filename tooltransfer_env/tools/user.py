@@ -1,6 +1,6 @@
 """User tools from mesh files: validation, CoACD decomposition, a content-hash cache.
 
-``tool_from_mesh`` loads an OBJ/STL/PLY file with trimesh and runs named checks, each of
+``from_mesh`` loads an OBJ/STL/PLY file with trimesh and runs named checks, each of
 which raises ``ValueError("<check> check failed: ...")``:
 
 * ``format``: the file exists and is ``.obj``, ``.stl`` or ``.ply``;
@@ -12,6 +12,13 @@ which raises ``ValueError("<check> check failed: ...")``:
 * ``size``: its largest extent is between 1 cm and 1 m (the mesh must be in metres);
 * ``grasp``: the TCP's closing line crosses the mesh (so the fingers close on something).
 
+**Large meshes.** CoACD's time and memory grow with the face count (a 224k-face scan took
+65 s and 1.6 GB at one threshold, 567k faces 346 s and 3.8 GB).  A mesh with more than
+``max_faces`` faces (default :data:`DEFAULT_MAX_FACES`) is simplified to that many by
+quadric decimation (trimesh with ``fast-simplification``) before CoACD; ``max_faces=None``
+keeps every face.  Before decomposing, a log line gives the face count and the expected wait,
+and a progress bar counts the CoACD thresholds tried.
+
 The repaired mesh and its CoACD pieces are cached under ``<cache>/meshes/<sha256 of the file
 and the processing settings>/``, where ``<cache>`` is ``$TOOLTRANSFER_CACHE``, else
 ``$XDG_CACHE_HOME/tooltransfer_env``, else ``~/.cache/tooltransfer_env``.  A second call with
@@ -22,6 +29,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import logging
 import os
 import shutil
 import tempfile
@@ -31,12 +39,15 @@ from pathlib import Path
 import numpy as np
 import trimesh
 from numpy.typing import ArrayLike
+from tqdm import tqdm
 
 from tooltransfer_env import geometry
 from tooltransfer_env.tools import meshes
 from tooltransfer_env.tools.metadata import VISUAL_FILE, collision_file
 from tooltransfer_env.tools.registry import register as register_tool
-from tooltransfer_env.tools.tool import DEFAULT_RGBA, Tool
+from tooltransfer_env.tools.tool import DEFAULT_RGBA, Tool, check_tool_name
+
+_log = logging.getLogger(__name__)
 
 CACHE_ENV = "TOOLTRANSFER_CACHE"
 MESH_FORMATS: tuple[str, ...] = ("obj", "ply", "stl")
@@ -44,7 +55,13 @@ MIN_SIZE, MAX_SIZE = 0.01, 1.0
 # Thresholds tried in order until the pieces' union is within the volume tolerance.
 USER_COACD_THRESHOLDS: tuple[float, ...] = (0.05, 0.03, 0.02)
 USER_MAX_PIECES = 16
-CACHE_FORMAT = 1
+DEFAULT_MAX_FACES = 20_000
+"""Faces above which a user mesh is simplified before CoACD (a tool needs no more detail)."""
+COACD_SECONDS_PER_1000_FACES = 0.3
+"""Rough CoACD time per threshold tried (measured: 224k faces in 65 s on this project's CPUs)."""
+LONG_DECOMPOSITION_FACES = 2_000
+"""Meshes with more faces get a log line with the expected wait before CoACD runs."""
+CACHE_FORMAT = 2
 _CACHE_FILE = "decomposition.json"
 
 
@@ -116,11 +133,12 @@ def _watertight(mesh: trimesh.Trimesh, path: Path) -> trimesh.Trimesh:
     return mesh
 
 
-def _digest(path: Path) -> str:
+def _digest(path: Path, max_faces: int | None) -> str:
     settings = {
         "format": CACHE_FORMAT,
         "thresholds": USER_COACD_THRESHOLDS,
         "max_pieces": USER_MAX_PIECES,
+        "max_faces": max_faces,
         "seed": meshes.COACD_SEED,
         "mcts_iterations": meshes.COACD_MCTS_ITERATIONS,
         "resolution": meshes.COACD_RESOLUTION,
@@ -130,9 +148,71 @@ def _digest(path: Path) -> str:
     return digest.hexdigest()
 
 
-def _decompose(mesh: trimesh.Trimesh) -> meshes.Decomposition:
+def check_max_faces(max_faces: int | None) -> int | None:
+    """Return ``max_faces`` if it is ``None`` or an integer >= 4 (a tetrahedron); else raise."""
+    if max_faces is None:
+        return None
+    if isinstance(max_faces, bool) or not isinstance(max_faces, int) or max_faces < 4:
+        raise ValueError(f"max_faces must be an integer >= 4 or None; got {max_faces!r}")
+    return max_faces
+
+
+def _expected_seconds(faces: int) -> float:
+    return COACD_SECONDS_PER_1000_FACES * faces / 1000.0
+
+
+def simplified(mesh: trimesh.Trimesh, max_faces: int | None, path: Path) -> trimesh.Trimesh:
+    """``mesh`` decimated to ``max_faces`` faces if it has more (``None``: unchanged).
+
+    Quadric decimation keeps the shape; the result must still be a closed solid within the
+    volume tolerance of the original, else the error says to pass ``max_faces=None``.
+    """
+    faces = len(mesh.faces)
+    if max_faces is None or faces <= max_faces:
+        return mesh
+    _log.warning(
+        "%s has %d faces, more than max_faces=%d: simplifying it by quadric decimation "
+        "(pass max_faces=None to keep every face; CoACD then takes about %.0f s per threshold)",
+        path.name,
+        faces,
+        max_faces,
+        _expected_seconds(faces),
+    )
+    try:
+        result = mesh.simplify_quadric_decimation(face_count=max_faces)
+    except ImportError as error:  # trimesh needs the fast-simplification package for this
+        raise ValueError(
+            f"{path.name} has {faces} faces, more than max_faces={max_faces}, and simplifying "
+            f"it needs the fast-simplification package ({error}); install it or pass "
+            "max_faces=None to decompose every face"
+        ) from error
+    result.merge_vertices()
+    ratio = float(result.volume) / float(mesh.volume) if result.is_watertight else 0.0
+    if abs(ratio - 1.0) > meshes.VOLUME_TOLERANCE:
+        raise ValueError(
+            f"{path.name} has {faces} faces, more than max_faces={max_faces}, and its "
+            f"simplification to {max_faces} faces is not a closed solid of the same volume "
+            f"(volume ratio {ratio:.3f}); pass a larger max_faces, or max_faces=None to "
+            f"decompose every face (about {_expected_seconds(faces):.0f} s per threshold)"
+        )
+    trimesh.repair.fix_normals(result)
+    return result
+
+
+def _decompose(mesh: trimesh.Trimesh, name: str) -> meshes.Decomposition:
+    faces = len(mesh.faces)
+    if faces > LONG_DECOMPOSITION_FACES:
+        _log.warning(
+            "decomposing %s (%d faces) with CoACD: expect about %.0f s per threshold, "
+            "up to %d thresholds",
+            name,
+            faces,
+            _expected_seconds(faces),
+            len(USER_COACD_THRESHOLDS),
+        )
     errors = []
-    for threshold in USER_COACD_THRESHOLDS:
+    thresholds = tqdm(USER_COACD_THRESHOLDS, desc=f"CoACD {name} ({faces} faces)", leave=False)
+    for threshold in thresholds:
         try:
             return meshes.decompose(mesh, threshold, USER_MAX_PIECES)
         except ValueError as error:
@@ -140,14 +220,18 @@ def _decompose(mesh: trimesh.Trimesh) -> meshes.Decomposition:
     raise ValueError("collision check failed: " + "; ".join(errors))
 
 
-def cached_decomposition(path: str | Path) -> Path:
-    """Folder with the validated mesh and its convex pieces, computed once per file content."""
+def cached_decomposition(path: str | Path, max_faces: int | None = DEFAULT_MAX_FACES) -> Path:
+    """Folder with the validated mesh and its convex pieces, computed once per file content.
+
+    ``max_faces``: a mesh with more faces is simplified to that many first (``None``: never).
+    """
     path = Path(path)
-    folder = cache_dir() / "meshes" / _digest(path)
+    max_faces = check_max_faces(max_faces)
+    folder = cache_dir() / "meshes" / _digest(path, max_faces)
     if (folder / _CACHE_FILE).is_file():
         return folder
-    mesh = load_mesh(path)
-    decomposition = _decompose(mesh)
+    mesh = simplified(load_mesh(path), max_faces, path)
+    decomposition = _decompose(mesh, path.name)
     folder.parent.mkdir(parents=True, exist_ok=True)
     staging = Path(tempfile.mkdtemp(dir=folder.parent, prefix=".staging-"))
     meshes.write_obj(mesh, staging / VISUAL_FILE)
@@ -155,6 +239,7 @@ def cached_decomposition(path: str | Path) -> Path:
         meshes.write_obj(piece, staging / collision_file(index))
     record = {
         "source": str(path),
+        "faces": len(mesh.faces),
         "pieces": len(decomposition.pieces),
         "coacd_threshold": decomposition.threshold,
         "pieces_union_volume_ratio": decomposition.volume_ratio,
@@ -174,7 +259,7 @@ def _measured_width(mesh: trimesh.Trimesh, grasp: np.ndarray) -> float:
         raise _fail("grasp", str(error)) from error
 
 
-def tool_from_mesh(
+def from_mesh(
     path: str | Path,
     *,
     name: str,
@@ -187,6 +272,7 @@ def tool_from_mesh(
     rgba: tuple[float, float, float, float] = DEFAULT_RGBA,
     register: bool = True,
     replace: bool = False,
+    max_faces: int | None = DEFAULT_MAX_FACES,
 ) -> Tool:
     """Build a tool from a mesh file and (by default) register it.
 
@@ -203,9 +289,12 @@ def tool_from_mesh(
         rgba: colour of the visual mesh.
         register: add the tool to the registry.
         replace: replace a different user tool registered under ``name``.
+        max_faces: simplify a mesh with more faces to this many before CoACD (``None``:
+            decompose every face, however long it takes).
     """
+    check_tool_name(name)  # before any work: the name goes into file names and MuJoCo prefixes
     grasp = geometry.as_pose(grasp, "grasp")
-    folder = cached_decomposition(path)
+    folder = cached_decomposition(path, max_faces)
     mesh = meshes.read_obj(folder / VISUAL_FILE)
     pieces = int(json.loads((folder / _CACHE_FILE).read_text())["pieces"])
     mass_properties = meshes.mesh_mass_properties(mesh, mass / float(mesh.volume))
