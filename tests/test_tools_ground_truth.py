@@ -118,3 +118,20 @@ def test_some_but_not_all_across_task_pairs_are_tooltip_similar():
         for task1, task2 in TASK_PAIRS
     ]
     assert 0 < sum(similar) < len(similar)
+
+
+def test_tooltip_similar_pairs_per_replacement_tool_are_the_ones_the_readme_states():
+    """Paper Sec. 5.4.2 / Fig. 10c: 12 of 18 pairs for the mug, 10 for the scrub-brush.
+
+    Ours follow from the tools' real-use tooltips (tools.designs), not from those targets.
+    """
+    counts = {
+        replacement: sum(
+            tools.tooltip_similar(source, replacement, task1, task2)
+            for source in tools.SOURCE_TOOLS
+            for task1, task2 in itertools.permutations(tools.TASKS, 2)
+        )
+        for replacement in tools.REPLACEMENT_TOOLS
+    }
+    print(f"\ntooltip-similar across-task pairs (of 18; paper: mug 12, scrub-brush 10): {counts}")
+    assert counts == {"mug": 6, "scrub-brush": 2}
