@@ -34,7 +34,7 @@ from tooltransfer_env.benchmarks.cells import PROTOCOLS, make_units
 from tooltransfer_env.benchmarks.pipeline import UnitJob, import_modules, run_unit
 from tooltransfer_env.benchmarks.report import markdown_report, write_report
 from tooltransfer_env.benchmarks.storage import ResultsDir
-from tooltransfer_env.teachers import TEACHER_PROFILES, load_teacher
+from tooltransfer_env.teachers import DEFAULT_TEACHER, TEACHER_PROFILES, load_teacher
 from tooltransfer_env.validation import check_choice
 
 DEFAULT_LEARNERS = ("no-tf", "linear", "rotation", "best-fit", "rigid-offset", "ground-truth")
@@ -67,9 +67,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--seeds", type=_names, default=("0",), help="comma-separated (default 0)")
     parser.add_argument(
         "--teacher",
-        default="paper",
+        default=DEFAULT_TEACHER,
         help=f"who corrects: a simulated profile ({', '.join(TEACHER_PROFILES)}) or "
-        "module:Class of a teacher (default: paper)",
+        f"module:Class of a teacher (default: {DEFAULT_TEACHER})",
     )
     parser.add_argument(
         "--no-randomize",

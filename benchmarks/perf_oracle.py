@@ -1,6 +1,6 @@
 """Performance section of the correction oracle and the grid pipeline's stages.
 
-Wall time, per task, to collect one correction matrix (paper teacher, replacement tool mug,
+Wall time, per task, to collect one correction matrix (the default teacher, replacement tool mug,
 source tool hammer; target ≤ 2 s on one core), to demonstrate and plan a task with its DMP,
 and to execute a plan in an ``ee_pose`` environment - the three costs of a grid cell.
 """
@@ -26,7 +26,7 @@ def oracle_rows() -> list[Row]:
         plan = task_model(demonstrate(task, SOURCE, SEED)).plan()
         planned = time.perf_counter()
         env = ToolTransferEnv(task=task, tool=REPLACEMENT, control_mode="ee_pose")
-        oracle = CorrectionOracle(env, SOURCE, "paper")
+        oracle = CorrectionOracle(env, SOURCE)  # the default teacher
         oracle.collect(plan, seed=SEED)  # compiles and warms the scene
         warm = time.perf_counter()
         oracle.collect(plan, seed=SEED)

@@ -32,6 +32,7 @@ from threadpoolctl import threadpool_limits
 from tooltransfer_env import geometry as geo
 from tooltransfer_env.baselines import GroundTruthTransform, load_learner
 from tooltransfer_env.benchmarks.cells import Cell, Unit
+from tooltransfer_env.correction_structure import structure_columns
 from tooltransfer_env.corrections import CorrectionMatrix
 from tooltransfer_env.demos import demonstrate, execute_plan, task_model
 from tooltransfer_env.envs.tool_transfer import ToolTransferEnv
@@ -128,6 +129,7 @@ def _run_unit(job: UnitJob) -> list[dict[str, Any]]:
     if not cells:
         return []
     matrix, corrections_s = collect_corrections(job)
+    structure = structure_columns(matrix)
     transforms: dict[str, tuple[Any, float, str | None]] = {}
     for name in unit.learners:
         start = time.perf_counter()
@@ -149,7 +151,12 @@ def _run_unit(job: UnitJob) -> list[dict[str, Any]]:
             transform, fit_s, error = transforms[cell.learner]
             if transform is None and error is None:  # the ground-truth upper bound
                 transform = GroundTruthTransform(true_offset, "demo task").fit(matrix)
-            common = {"tooltip_similar": similar, "fit_s": fit_s, "corrections_s": corrections_s}
+            common = {
+                "tooltip_similar": similar,
+                "fit_s": fit_s,
+                "corrections_s": corrections_s,
+                **structure,
+            }
             if error is not None:
                 records.append(_record(cell, status="failed", error=error, **common))
                 continue

@@ -2,12 +2,12 @@
 
 import matplotlib.image
 
-from tooltransfer_env import demo
+from tooltransfer_env import tracking_demo
 
 
 def test_demo_tracks_targets_and_saves_a_picture(tmp_path, capsys):
     picture = tmp_path / "demo.png"
-    worst_mm = demo.run(targets=3, seed=1, picture=picture, size=96)
+    worst_mm = tracking_demo.run(targets=3, seed=1, picture=picture, size=96)
     assert worst_mm < 5.0
     assert matplotlib.image.imread(picture).shape[:2] == (96, 96)
     output = capsys.readouterr().out

@@ -4,15 +4,19 @@ import numpy as np
 import pytest
 
 from tooltransfer_env import geometry as geo
+from tooltransfer_env.tasks import TeachingTolerance
 from tooltransfer_env.teachers import (
+    DEFAULT_TEACHER,
     TEACHER_PROFILES,
     UNDO,
     Correction,
     GeometricTeacher,
     Keyframe,
+    MinimalEffortTeacher,
     Teacher,
     TeacherSettings,
     load_teacher,
+    swing_twist,
     teacher_settings,
 )
 
@@ -87,7 +91,9 @@ def test_same_seed_same_corrections():
 
 def test_profiles_and_bad_settings():
     assert teacher_settings("paper") is TEACHER_PROFILES["paper"]
-    with pytest.raises(ValueError, match="valid teacher profiles: human, paper, perfect, sloppy"):
+    with pytest.raises(
+        ValueError, match="valid teacher profiles: human, minimal-effort, paper, perfect, sloppy"
+    ):
         teacher_settings("lazy")
     with pytest.raises(ValueError, match="position_sigma"):
         TeacherSettings(position_sigma=-1.0)
@@ -151,3 +157,117 @@ def test_load_teacher_names_the_valid_teachers(spec):
     with pytest.raises(ValueError, match="perfect") as error:
         load_teacher(spec)
     assert "module:Class" in str(error.value) or "not a teacher" in str(error.value)
+
+
+# The minimal-effort teacher.  A tooltip off every convenient axis, a true offset with a large
+# rotation (as between real tools), and noise-free settings so the geometry can be checked.
+SOURCE_TIP = geo.make_pose([0.03, -0.02, 0.17], geo.quat_from_axis_angle([1, -2, 0.5], 0.9))
+REPLACEMENT_TIP = geo.make_pose([-0.01, 0.04, 0.11], geo.quat_from_axis_angle([0.3, 1, -1], 2.2))
+EXACT = TeacherSettings(minimal_effort=True)
+CONE, SPIN = np.radians(10.0), np.radians(20.0)
+POSITION_TOLERANCE = TeachingTolerance(
+    normal_cone=CONE,
+    spin_tolerance=SPIN,
+    tilt_variability=np.radians(5.0),
+    spin_variability=np.radians(20.0),
+)
+SLIDE_TOLERANCE = TeachingTolerance(
+    slide_axes=((0.0, 1.0, 0.0),), slide_range=0.03, slide_variability=0.03
+)
+
+
+def minimal_effort(tolerance, settings=EXACT, seed=0, replacement_tip=REPLACEMENT_TIP):
+    teacher = MinimalEffortTeacher(settings)
+    offset = geo.compose(SOURCE_TIP, geo.inverse(replacement_tip))  # X = T_s ∘ T_r⁻¹
+    teacher.prepare(offset, replacement_tip, np.random.default_rng(seed), tolerance)
+    return teacher
+
+
+def attempted_poses(count, seed=9):
+    rng = np.random.default_rng(seed)
+    positions = rng.uniform([0.3, -0.2, 0.05], [0.6, 0.2, 0.3], (count, 3))
+    return geo.make_pose(positions, geo.random_quat(rng, count))
+
+
+def test_position_keyframes_put_the_tooltip_on_target_within_the_cone_and_spread():
+    teacher = minimal_effort(POSITION_TOLERANCE)
+    spins = []
+    for attempted in attempted_poses(200):
+        answer = teacher.correct(Keyframe(1, 1.0, "position", attempted))
+        target = geo.compose(attempted, SOURCE_TIP)
+        tip = geo.compose(answer.pose, REPLACEMENT_TIP)
+        assert answer.corrected
+        assert geo.position_distance(tip, target) < 1e-9  # the tooltip is on the point
+        tilt, spin = swing_twist(geo.multiply(geo.conjugate(target[3:]), tip[3:]))
+        assert np.linalg.norm(tilt) <= CONE + 1e-9 and abs(spin) <= SPIN + 1e-9
+        spins.append(spin)
+    assert np.std(spins) > np.radians(5.0)  # the person's scatter about the normal
+
+
+def test_position_keyframes_keep_an_orientation_already_inside_the_tolerance():
+    tolerance = TeachingTolerance(normal_cone=CONE, spin_tolerance=SPIN)  # no scatter
+    nearly = geo.compose(SOURCE_TIP, geo.make_pose([0.0, 0.0, 0.0], [0.999, 0.02, -0.03, 0.04]))
+    teacher = minimal_effort(tolerance, replacement_tip=nearly)
+    attempted = attempted_poses(1)[0]
+    answer = teacher.correct(Keyframe(1, 1.0, "position", attempted))
+    # The replacement tooltip's orientation is within tolerance: the arm only translates.
+    assert geo.quat_angle(answer.pose[3:], attempted[3:]) < 1e-9
+
+
+def test_orientation_keyframes_match_the_orientation_and_slide_only_along_the_free_axis():
+    teacher = minimal_effort(SLIDE_TOLERANCE)
+    slides = []
+    for attempted in attempted_poses(200):
+        answer = teacher.correct(Keyframe(1, 1.0, "orientation", attempted))
+        target = geo.compose(attempted, SOURCE_TIP)
+        tip = geo.compose(answer.pose, REPLACEMENT_TIP)
+        assert geo.quat_angle(tip[3:], target[3:]) < 1e-7
+        offset = geo.rotate(geo.conjugate(target[3:]), tip[:3] - target[:3])
+        np.testing.assert_allclose(offset[[0, 2]], 0.0, atol=1e-9)
+        assert abs(offset[1]) <= 0.03 + 1e-9
+        slides.append(offset[1])
+    assert np.std(slides) > 0.005
+
+
+def test_orientation_keyframes_without_scatter_take_the_nearest_point_on_the_free_line():
+    tolerance = TeachingTolerance(slide_axes=((0.0, 1.0, 0.0),), slide_range=0.5)
+    teacher = minimal_effort(tolerance)
+    attempted = attempted_poses(1)[0]
+    answer = teacher.correct(Keyframe(1, 1.0, "orientation", attempted))
+    target = geo.compose(attempted, SOURCE_TIP)
+    where_it_was = geo.compose(attempted, REPLACEMENT_TIP)[:3]
+    along = geo.rotate(target[3:], [0.0, 1.0, 0.0])
+    expected = target[:3] + along * (along @ (where_it_was - target[:3]))
+    np.testing.assert_allclose(geo.compose(answer.pose, REPLACEMENT_TIP)[:3], expected, atol=1e-9)
+
+
+def test_minimal_effort_profile_adds_the_paper_noise_and_is_seeded():
+    profile = TEACHER_PROFILES["minimal-effort"]
+    assert (
+        profile.minimal_effort
+        and profile.position_sigma == TEACHER_PROFILES["paper"].position_sigma
+    )
+    assert isinstance(load_teacher("minimal-effort"), MinimalEffortTeacher)
+    assert DEFAULT_TEACHER == "minimal-effort"
+
+    def run(seed):
+        teacher = minimal_effort(POSITION_TOLERANCE, settings=profile, seed=seed)
+        return np.stack(
+            [teacher.correct(Keyframe(1, 1.0, "position", a)).pose for a in attempted_poses(10)]
+        )
+
+    np.testing.assert_array_equal(run(3), run(3))
+    assert not np.array_equal(run(3), run(4))
+    exact = minimal_effort(POSITION_TOLERANCE, seed=3)
+    ideal = np.stack(
+        [exact.correct(Keyframe(1, 1.0, "position", a)).pose for a in attempted_poses(10)]
+    )
+    shift = np.linalg.norm(run(3)[:, :3] - ideal[:, :3], axis=1)
+    assert 0.0 < shift.mean() < 0.02  # a few millimetres of Eq. 3 noise on top
+
+
+def test_without_a_session_free_keyframes_are_confirmed_unchanged():
+    teacher = minimal_effort(POSITION_TOLERANCE)
+    answer = teacher.correct(keyframe("free"))
+    assert not answer.corrected
+    np.testing.assert_array_equal(answer.pose, ATTEMPTED)

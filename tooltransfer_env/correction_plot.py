@@ -38,17 +38,11 @@ def correction_field(corrections: CorrectionMatrix) -> tuple[np.ndarray, np.ndar
     return origins, direction * length
 
 
-def plot_corrections(corrections: CorrectionMatrix, path: str | Path) -> Path:
-    """Draw the correction field of ``corrections`` to a PNG at ``path``."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+def draw_corrections(ax, corrections: CorrectionMatrix, legend: bool = True) -> None:
+    """Draw the correction field of ``corrections`` on the matplotlib axes ``ax``."""
     origins, vectors = correction_field(corrections)
     constraints = corrections.constraints or ("position",) * len(corrections)
     colours = {"position": "tab:blue", "orientation": "tab:orange", "free": "0.6"}
-    figure, ax = plt.subplots(figsize=(5.2, 5.0))
     for label, colour in colours.items():
         chosen = np.array([c == label for c in constraints])
         if chosen.any():
@@ -75,7 +69,19 @@ def plot_corrections(corrections: CorrectionMatrix, path: str | Path) -> Path:
     ax.set_ylabel("Δy of correction (mm)")
     title = f"{corrections.task}: {corrections.source_tool} → {corrections.replacement_tool}"
     ax.set_title(title.strip(": →") or "corrections")
-    ax.legend(loc="upper right", fontsize=8, title="keyframe constrains")
+    if legend:
+        ax.legend(loc="upper right", fontsize=8, title="keyframe constrains")
+
+
+def plot_corrections(corrections: CorrectionMatrix, path: str | Path) -> Path:
+    """Draw the correction field of ``corrections`` to a PNG at ``path``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    figure, ax = plt.subplots(figsize=(5.2, 5.0))
+    draw_corrections(ax, corrections)
     figure.tight_layout()
     path = Path(path)
     figure.savefig(path, dpi=120)

@@ -36,11 +36,12 @@ from tooltransfer_env import tasks
 from tooltransfer_env.envs.tool_transfer import ToolTransferEnv
 from tooltransfer_env.geometry import Array
 from tooltransfer_env.plan import Plan
-from tooltransfer_env.robot.trajectory import min_jerk
+from tooltransfer_env.robot.trajectory import min_jerk_poses
 from tooltransfer_env.skills.dmp import TaskModel
 
 APPROACH_TIME = 1.0
-"""Time (s) ``execute_plan`` takes to move from ``home`` to a plan that starts elsewhere."""
+"""Time (s) to move from ``home`` to a plan that starts elsewhere (``execute_plan`` and the
+correction oracle)."""
 SETTLE_TIME = 0.5
 """Time (s) ``execute_plan`` holds the last pose so objects come to rest before scoring."""
 _SAME_POSITION = 1e-3
@@ -111,6 +112,15 @@ def task_model(demo: Demonstration) -> TaskModel:
     return TaskModel(demo.keyframe_poses, demo.keyframe_times, demo.constraints)
 
 
+def approach(start: Array, end: Array, dt: float, duration: float = APPROACH_TIME) -> Array:
+    """Targets ``(N, 7)`` of a min-jerk/slerp move from ``start`` to ``end`` over ``duration``.
+
+    One target per control step of ``dt``; ``start`` is excluded, ``end`` is the last.
+    """
+    steps = max(1, round(duration / dt))
+    return min_jerk_poses(start, end, np.arange(1, steps + 1) * dt / duration)
+
+
 def plan_targets(plan: Plan, dt: float, start: Array, settle: float = SETTLE_TIME) -> Array:
     """``(N, 7)`` EE targets, one per control step of ``dt``: approach, the plan, then a hold.
 
@@ -121,9 +131,7 @@ def plan_targets(plan: Plan, dt: float, start: Array, settle: float = SETTLE_TIM
     distance, angle = geo.pose_distance(start, first)
     pieces = []
     if distance > _SAME_POSITION or angle > _SAME_ANGLE:
-        fraction = min_jerk(np.arange(1, round(APPROACH_TIME / dt) + 1) * dt / APPROACH_TIME)
-        positions = start[:3] + fraction[:, None] * (first[:3] - start[:3])
-        pieces.append(np.concatenate([positions, geo.slerp(start[3:], first[3:], fraction)], 1))
+        pieces.append(approach(start, first, dt))
     pieces.append(plan.poses_at(np.arange(0.0, plan.duration + settle, dt)))
     return np.concatenate(pieces)
 

@@ -33,13 +33,15 @@ import numpy as np
 
 from tooltransfer_env import geometry as geo
 from tooltransfer_env.corrections import CorrectionMatrix
+from tooltransfer_env.demos import APPROACH_TIME, approach
 from tooltransfer_env.envs.tool_transfer import ToolTransferEnv
 from tooltransfer_env.geometry import Array
 from tooltransfer_env.plan import Plan
 from tooltransfer_env.robot.ik import InverseKinematics
 from tooltransfer_env.robot.kinematics import ForwardKinematics
-from tooltransfer_env.robot.trajectory import min_jerk
+from tooltransfer_env.robot.trajectory import min_jerk_poses
 from tooltransfer_env.teachers import (
+    DEFAULT_TEACHER,
     UNDO,
     Correction,
     Keyframe,
@@ -51,8 +53,6 @@ from tooltransfer_env.teachers import (
 )
 from tooltransfer_env.tools import get as get_tool
 
-APPROACH_TIME = 1.0
-"""Time (s) to move from ``home`` to the plan's first pose."""
 CORRECTION_TIME = 1.0
 """Time (s) the teacher takes to move the arm to a corrected pose."""
 HOLD_TIME = 0.3
@@ -74,13 +74,6 @@ class _Row:
     tracking_error: float
 
 
-def blend(start: Array, end: Array, fraction: float) -> Array:
-    """Pose between ``start`` and ``end``: min-jerk position, slerp orientation."""
-    s = float(min_jerk(fraction))
-    position = start[:3] + s * (end[:3] - start[:3])
-    return np.concatenate([position, geo.slerp(start[3:], end[3:], s)])
-
-
 class CorrectionOracle(gym.Wrapper):
     """Executes a source tool's plan with the replacement tool and records corrections.
 
@@ -94,7 +87,10 @@ class CorrectionOracle(gym.Wrapper):
     """
 
     def __init__(
-        self, env: gym.Env, source_tool: str, teacher: str | TeacherSettings | Teacher = "paper"
+        self,
+        env: gym.Env,
+        source_tool: str,
+        teacher: str | TeacherSettings | Teacher = DEFAULT_TEACHER,
     ) -> None:
         super().__init__(env)
         base = env.unwrapped
@@ -187,14 +183,13 @@ class CorrectionOracle(gym.Wrapper):
             t = min(t + dt, end)
             target = plan.pose_at(t)
             if resume_from is not None:
-                target = blend(resume_from, target, (t - start) / blend_time)
+                target = min_jerk_poses(resume_from, target, (t - start) / blend_time)
             self.env.step(target)
 
     def _move(self, start: Array, end: Array, duration: float) -> None:
         """Min-jerk move of the TCP target from ``start`` to ``end`` over ``duration``."""
-        steps = max(1, round(duration / self._base.dt))
-        for i in range(1, steps + 1):
-            self.env.step(blend(start, end, i / steps))
+        for target in approach(start, end, self._base.dt, duration):
+            self.env.step(target)
 
     def _hold(self, pose: Array, duration: float) -> None:
         for _ in range(max(1, round(duration / self._base.dt))):

@@ -55,7 +55,9 @@ from numpy.typing import ArrayLike
 
 from tooltransfer_env import geometry as geo
 from tooltransfer_env.geometry import Array
+from tooltransfer_env.tasks.base import TeachingTolerance
 from tooltransfer_env.tools.ground_truth import true_transform
+from tooltransfer_env.transit_safety import TransitSafety
 from tooltransfer_env.validation import check_choice, load_class_instance
 
 if TYPE_CHECKING:
@@ -86,6 +88,9 @@ class TeacherSettings:
     slack_translation: float = 0.0
     """Largest slide (m) of the tooltip across its working surface (tooltip y axis) at a
     keyframe that constrains the orientation (uniform, seeded; the paper's Fig. 3a)."""
+    minimal_effort: bool = False
+    """Correct like a person (:class:`MinimalEffortTeacher`): move the tool the least the
+    task's tolerances need (``Task.teaching``), and transit poses only when unsafe."""
 
     def __post_init__(self) -> None:
         for name, value in asdict(self).items():
@@ -105,6 +110,11 @@ class TeacherSettings:
 
 
 TEACHER_PROFILES: dict[str, TeacherSettings] = {
+    # A person guiding the arm: the least motion that satisfies each keyframe's constraint
+    # (the task's tolerances), scattered within them, with the paper's noise on top.
+    "minimal-effort": TeacherSettings(
+        position_sigma=0.003, rotation_sigma=np.radians(1.5), minimal_effort=True
+    ),
     # Leaves nothing wrong: exact corrections at every keyframe, transit ones included.
     "perfect": TeacherSettings(correct_transit=True),
     # A careful person guiding the arm by hand: a few millimetres and degrees.
@@ -122,7 +132,10 @@ TEACHER_PROFILES: dict[str, TeacherSettings] = {
         slack_translation=0.015,
     ),
 }
-"""Named teacher profiles; ``paper`` is the benchmark default."""
+"""Named teacher profiles; :data:`DEFAULT_TEACHER` is the benchmark default."""
+
+DEFAULT_TEACHER = "minimal-effort"
+"""The profile the correction oracle and ``tooltransfer-bench`` use unless told otherwise."""
 
 
 def teacher_settings(profile: str | TeacherSettings) -> TeacherSettings:
@@ -230,7 +243,12 @@ def load_teacher(spec: str | TeacherSettings | Teacher) -> Teacher:
             ``correct``; the message lists the valid names.
     """
     if isinstance(spec, TeacherSettings) or (isinstance(spec, str) and spec in TEACHER_PROFILES):
-        return GeometricTeacher(spec)
+        settings = teacher_settings(spec)
+        return (
+            MinimalEffortTeacher(settings)
+            if settings.minimal_effort
+            else GeometricTeacher(settings)
+        )
     if isinstance(spec, str):
         valid = f"valid teachers: {', '.join(teacher_names())}, or 'module:Class'"
         teacher = load_class_instance(BUILTIN_TEACHERS.get(spec, spec), "teacher", valid)
@@ -330,3 +348,154 @@ class GeometricTeacher:
         angle = self.rng.uniform(-1, 1) * settings.outlier_rotation
         rotation = geo.quat_from_axis_angle(axis, angle)
         return geo.make_pose(position, geo.canonical(geo.multiply(rotation, pose[3:])))
+
+
+def _reflect(value: float, limit: float) -> float:
+    """``value`` folded back into ``[-limit, limit]`` (mirrored at the bounds; 0 if no range)."""
+    if limit <= 0.0:
+        return 0.0
+    folded = (value + limit) % (4.0 * limit)
+    return folded - limit if folded <= 2.0 * limit else 3.0 * limit - folded
+
+
+def swing_twist(quat: ArrayLike) -> tuple[Array, float]:
+    """Split a rotation into ``swing ∘ twist``: twist about z, swing about an axis in x-y.
+
+    Returns the swing's rotation vector's x-y components (its norm is the angle between the
+    rotated z axis and z) and the twist angle (rad, in ``[-π, π]``).
+    """
+    w, _, _, z = geo.as_unit_quat(quat)
+    norm = float(np.hypot(w, z))
+    twist = geo.IDENTITY_QUAT if norm < 1e-12 else np.array([w, 0.0, 0.0, z]) / norm
+    swing = geo.multiply(quat, geo.conjugate(twist))
+    spin = 2.0 * float(np.arctan2(twist[3], twist[0]))
+    spin = (spin + np.pi) % (2.0 * np.pi) - np.pi
+    return geo.quat_to_rotvec(swing)[:2], spin
+
+
+class MinimalEffortTeacher(GeometricTeacher):
+    """A person guiding the arm: the least motion that meets each keyframe's constraint.
+
+    Tolerances come from the task (``Task.teaching``, a
+    :class:`~tooltransfer_env.tasks.base.TeachingTolerance`); the *target* is where the source
+    tool's tooltip is at the keyframe (``attempted ∘ T_source``):
+
+    * tooltip-position keyframe: the replacement tooltip goes on the target point, turned as
+      little as possible from the attempted orientation: in the swing-twist split about the
+      target normal, the swing (tilt of the working normal) is clipped to ``normal_cone`` and
+      the twist (spin about it) to ``spin_tolerance``; then the person's scatter, uniform within
+      ``tilt_variability`` and ``spin_variability`` and reflected back inside the tolerances;
+    * orientation keyframe: the target orientation exactly; the tooltip at the target point
+      moved along each of ``slide_axes`` to the attempted tooltip's projection (clipped to
+      ``slide_range``), plus uniform scatter within ``slide_variability`` (reflected);
+    * free transit: confirmed unchanged unless :class:`~tooltransfer_env.transit_safety.
+      TransitSafety` finds it unreachable or in contact with the table or an object; then the
+      least motion (towards ``attempted ∘ X``, or up) that makes it safe.
+
+    Then the settings' Eq. 3 noise and outliers, as :class:`GeometricTeacher`.
+    """
+
+    def __init__(self, settings: str | TeacherSettings = "minimal-effort") -> None:
+        super().__init__(settings)
+        self.tolerance = TeachingTolerance()
+        self.source_tooltip = geo.IDENTITY_POSE
+        self._env: ToolTransferEnv | None = None
+        self._safety: TransitSafety | None = None
+
+    def describe(self) -> dict[str, Any]:
+        """The teacher's kind, settings and the task tolerances it used."""
+        tolerance = {
+            name: [list(axis) for axis in value] if name == "slide_axes" else float(value)
+            for name, value in asdict(self.tolerance).items()
+        }
+        return {"kind": "minimal-effort", **self.settings.to_dict(), "tolerance": tolerance}
+
+    def begin(self, session: TeachingSession) -> None:
+        """Read the true geometry, the task's tolerances, and bind the transit safety check."""
+        task = session.task
+        self.prepare(
+            true_transform(task, session.source_tool, session.replacement_tool),
+            session.env.scene.tool.tooltip_in_tcp(task),
+            session.rng,
+            session.env.task.teaching,
+        )
+        self._env = session.env
+        if self._safety is None or self._safety.model is not session.env.model:
+            self._safety = TransitSafety(session.env)
+
+    def prepare(
+        self,
+        true_offset: ArrayLike,
+        tooltip_in_tcp: ArrayLike,
+        rng: np.random.Generator,
+        tolerance: TeachingTolerance | None = None,
+    ) -> None:
+        """Set the geometry and tolerances directly (what ``begin`` reads from a session)."""
+        super().prepare(true_offset, tooltip_in_tcp, rng)
+        self.source_tooltip = geo.compose(self.true_offset, self.tooltip_in_tcp)
+        self.tolerance = TeachingTolerance() if tolerance is None else tolerance
+
+    def correct(self, keyframe: Keyframe) -> Correction:
+        """Place the tool (constrained keyframes) or check the transit pose (free ones)."""
+        attempted = geo.as_pose(keyframe.attempted, "attempted pose")
+        info: dict[str, Any] = {}
+        if keyframe.constraint == "free":
+            if self._env is None or self._safety is None:
+                return Correction(attempted, corrected=False)
+            lever = float(np.linalg.norm(self.tooltip_in_tcp[:3]))
+            transit = self._safety.safe_pose(
+                attempted, self.ideal(attempted), self._env.data, lever
+            )
+            if transit.problem is None:
+                return Correction(attempted, corrected=False)
+            pose = transit.pose
+            info = {"transit_problem": transit.problem, "transit_safe": transit.safe}
+        else:
+            pose = self.placement(attempted, keyframe.constraint)
+        outlier = bool(self.rng.random() < self.settings.outlier_probability)
+        if outlier:
+            pose = self._displace(pose)
+        return Correction(self._add_noise(pose), corrected=True, outlier=outlier, info=info)
+
+    def placement(self, attempted: ArrayLike, constraint: str) -> Array:
+        """The EE pose the person puts the tool in at a constrained keyframe (before noise)."""
+        attempted = geo.as_pose(attempted, "attempted pose")
+        target = geo.compose(attempted, self.source_tooltip)
+        tip = geo.compose(attempted, self.tooltip_in_tcp)
+        tolerance, rng = self.tolerance, self.rng
+        if constraint == "position":
+            tilt, spin = swing_twist(geo.multiply(geo.conjugate(target[3:]), tip[3:]))
+            cone = tolerance.normal_cone
+            angle = float(np.linalg.norm(tilt))
+            if angle > cone:
+                tilt = tilt * (cone / angle)
+            direction = rng.uniform(0.0, 2.0 * np.pi)
+            radius = tolerance.tilt_variability * np.sqrt(rng.random())
+            tilt = tilt + radius * np.array([np.cos(direction), np.sin(direction)])
+            angle = float(np.linalg.norm(tilt))
+            if angle > 0.0:
+                tilt = tilt * (abs(_reflect(angle, cone)) / angle)
+            limit = tolerance.spin_tolerance
+            spin = float(np.clip(spin, -limit, limit))
+            spin = _reflect(spin + rng.uniform(-1.0, 1.0) * tolerance.spin_variability, limit)
+            turn = geo.multiply(
+                geo.quat_from_rotvec([tilt[0], tilt[1], 0.0]),
+                geo.quat_from_axis_angle([0.0, 0.0, 1.0], spin),
+            )
+            placed = geo.make_pose(target[:3], geo.multiply(target[3:], turn))
+        elif constraint == "orientation":
+            position = target[:3].copy()
+            limit = tolerance.slide_range
+            for axis in tolerance.slide_axes:
+                direction = geo.rotate(target[3:], axis)
+                slide = float(np.clip(direction @ (tip[:3] - target[:3]), -limit, limit))
+                slide = _reflect(
+                    slide + rng.uniform(-1.0, 1.0) * tolerance.slide_variability, limit
+                )
+                position += slide * direction
+            placed = geo.make_pose(position, target[3:])
+        else:
+            raise ValueError(
+                f"placement is for 'position' or 'orientation' keyframes; got {constraint!r}"
+            )
+        return geo.compose(placed, geo.inverse(self.tooltip_in_tcp))

@@ -11,13 +11,23 @@ import mujoco
 import numpy as np
 from numpy.typing import ArrayLike
 
-from tooltransfer_env.geometry import Array, as_pose, conjugate, multiply, quat_to_rotvec
+from tooltransfer_env.geometry import Array, as_pose, conjugate, multiply, quat_to_rotvec, slerp
 
 
 def min_jerk(fraction: ArrayLike) -> Array:
     """Min-jerk progress ``s(τ)`` for ``τ`` in ``[0, 1]`` (clipped outside); elementwise."""
     tau = np.clip(fraction, 0.0, 1.0)
     return tau**3 * (10.0 + tau * (-15.0 + 6.0 * tau))
+
+
+def min_jerk_poses(start: Array, end: Array, fraction: ArrayLike) -> Array:
+    """Poses ``(7,)`` or ``(N, 7)`` from ``start`` to ``end`` at progress ``fraction``.
+
+    Min-jerk position and slerp orientation; ``fraction`` is a scalar or ``(N,)`` in [0, 1].
+    """
+    s = min_jerk(fraction)
+    positions = start[:3] + np.multiply.outer(s, end[:3] - start[:3])
+    return np.concatenate([positions, slerp(start[3:], end[3:], s)], axis=-1)
 
 
 class PosePath:

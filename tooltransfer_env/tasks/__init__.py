@@ -15,6 +15,7 @@ from tooltransfer_env.tasks.base import (
     RewardWeights,
     Task,
     TaskScene,
+    TeachingTolerance,
     Waypoint,
 )
 from tooltransfer_env.tasks.hammer import HammerLayout, HammerTask
@@ -53,6 +54,7 @@ __all__ = [
     "SweepTask",
     "Task",
     "TaskScene",
+    "TeachingTolerance",
     "Waypoint",
     "make",
     "names",

@@ -97,6 +97,50 @@ class RewardWeights:
     """Bonus while the episode counts as a success."""
 
 
+@dataclass(frozen=True)
+class TeachingTolerance:
+    """What a task's constraint tolerates, as a person correcting the arm judges it.
+
+    The minimal-effort teacher (:mod:`tooltransfer_env.teachers`) moves the tool the least it
+    must for these to hold and is indifferent within them. Frames: the *target* tooltip frame
+    is where the source tool's tooltip is at the keyframe (+z its working normal).
+
+    Tooltip-position keyframes: the tooltip goes on the target point; its working normal may
+    lie within ``normal_cone`` of the target normal and the tool may be spun about the normal
+    by up to ``spin_tolerance``. Orientation keyframes: the orientation is matched; the
+    tooltip may slide from the target point by up to ``slide_range`` along each of
+    ``slide_axes``. The ``*_variability`` fields are the half-ranges of the person's uniform
+    scatter about the nearest acceptable pose (reflected back inside the tolerance).
+    """
+
+    normal_cone: float = 0.0
+    """Largest angle (rad) between the tooltip's working normal and the target normal."""
+    spin_tolerance: float = 0.0
+    """Largest spin (rad) of the tool about the working normal, from the target's."""
+    tilt_variability: float = 0.0
+    """Half-range (rad) of the person's scatter of the normal inside the cone."""
+    spin_variability: float = 0.0
+    """Half-range (rad) of the person's scatter of the spin about the normal."""
+    slide_axes: tuple[tuple[float, float, float], ...] = ()
+    """Unit directions, in the target tooltip frame, the tooltip may slide along."""
+    slide_range: float = 0.0
+    """Largest slide (m) of the tooltip from the target point along each slide axis."""
+    slide_variability: float = 0.0
+    """Half-range (m) of the person's scatter along each slide axis."""
+
+    def __post_init__(self) -> None:
+        for name in ("normal_cone", "spin_tolerance", "tilt_variability", "spin_variability"):
+            value = getattr(self, name)
+            if not 0.0 <= value <= np.pi:
+                raise ValueError(f"teaching tolerance {name} must be in [0, pi] rad; got {value}")
+        for name in ("slide_range", "slide_variability"):
+            if not (np.isfinite(getattr(self, name)) and getattr(self, name) >= 0.0):
+                raise ValueError(f"teaching tolerance {name} must be >= 0 m")
+        for axis in self.slide_axes:
+            if len(axis) != 3 or not np.isclose(np.linalg.norm(axis), 1.0):
+                raise ValueError(f"slide axes must be unit 3-vectors; got {axis}")
+
+
 class Layout(abc.ABC):  # noqa: B024 - a marker base: each task's layout is a frozen dataclass
     """Where a task's objects are placed in one episode (drawn by :meth:`Task.sample_layout`)."""
 
@@ -131,6 +175,8 @@ class Task(abc.ABC):
     default_episode_steps: ClassVar[int]
     """Registered episode length in env steps at the default frame skip (50 Hz)."""
     reward: RewardWeights
+    teaching: TeachingTolerance
+    """What the task's constraints tolerate (the minimal-effort teacher reads it)."""
 
     @abc.abstractmethod
     def build(self, spec: mujoco.MjSpec) -> None:

@@ -24,6 +24,7 @@ from tooltransfer_env.tasks.base import (
     RewardWeights,
     Task,
     TaskScene,
+    TeachingTolerance,
     Waypoint,
     reset_range,
     uniform,
@@ -88,6 +89,17 @@ class HammerTask(Task):
     """Direction (yaw from +x) the tooltip's +x points: the tool body lies opposite."""
     reward: RewardWeights = field(default_factory=RewardWeights)
     """Weights of the dense reward terms."""
+    teaching: TeachingTolerance = field(
+        default_factory=lambda: TeachingTolerance(
+            normal_cone=np.radians(10.0),
+            spin_tolerance=np.radians(30.0),
+            tilt_variability=np.radians(5.0),
+            spin_variability=np.radians(25.0),
+        )
+    )
+    """What a person pressing the peg tolerates: the face on the peg top and within 10° of
+    square to it, the tool turned about the peg by up to 30° from ``heading`` (the face does
+    not care; the arm's reach around the holder does)."""
 
     def __post_init__(self) -> None:
         if self.peg_length > self.peg_top - self.max_depth:

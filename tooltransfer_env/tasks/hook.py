@@ -24,6 +24,7 @@ from tooltransfer_env.tasks.base import (
     RewardWeights,
     Task,
     TaskScene,
+    TeachingTolerance,
     Waypoint,
     reset_range,
     uniform,
@@ -99,6 +100,14 @@ class HookTask(Task):
     (joint 4) into its limit near the end of the pull."""
     reward: RewardWeights = field(default_factory=RewardWeights)
     """Weights of the dense reward terms."""
+    teaching: TeachingTolerance = field(
+        default_factory=lambda: TeachingTolerance(
+            slide_axes=((0.0, 1.0, 0.0),), slide_range=0.03, slide_variability=0.03
+        )
+    )
+    """What a person pulling the box tolerates: the hook's orientation matters, but it may sit
+    anywhere along the box's far face (tooltip y) within 3 cm of its middle - half the box's
+    half-width, so the pull stays on the face."""
 
     def build(self, spec: mujoco.MjSpec) -> None:
         """Add the box (free body) and the target mark (visual only)."""

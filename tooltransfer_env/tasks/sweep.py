@@ -25,6 +25,7 @@ from tooltransfer_env.tasks.base import (
     RewardWeights,
     Task,
     TaskScene,
+    TeachingTolerance,
     Waypoint,
     reset_range,
     uniform,
@@ -107,6 +108,16 @@ class SweepTask(Task):
     """Transit height of the tooltip above the box top."""
     reward: RewardWeights = field(default_factory=RewardWeights)
     """Weights of the dense reward terms."""
+    teaching: TeachingTolerance = field(
+        default_factory=lambda: TeachingTolerance(
+            normal_cone=np.radians(10.0),
+            spin_tolerance=np.radians(20.0),
+            tilt_variability=np.radians(5.0),
+            spin_variability=np.radians(20.0),
+        )
+    )
+    """What a person sweeping tolerates: the face on the stroke's point, pushing within 10° of
+    the sweep direction, the tool leant sideways (spun about the push) by up to 20°."""
 
     def __post_init__(self) -> None:
         if self.pompoms < 2 or self.pompoms % 2:

@@ -1,6 +1,6 @@
 """Picture of the three task scenes, each caught mid-demonstration with a source tool.
 
-Run ``python -m tooltransfer_env.envs.picture docs/scenes.png`` (headless with
+Run ``python -m tooltransfer_env.benchmarks.scene_picture docs/scenes.png`` (headless with
 ``MUJOCO_GL=egl``). Each panel executes the task's demonstration plan in its environment and
 renders a moment when the tool works on the objects, from a camera aimed at them, with
 shadows and multisampling on.

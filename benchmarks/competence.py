@@ -1,0 +1,136 @@
+"""Competence and correction structure of a teacher over the 18 within-task cells.
+
+``python -m tooltransfer_env.benchmarks.competence --seeds 0,1,2,3,4 --out /tmp/competence``
+collects one correction matrix per (task, source tool, replacement tool, seed) from the teacher
+(default: the benchmark's default teacher), scores the plan through its confirmed poses
+(:mod:`tooltransfer_env.competence`), measures the matrix's structure
+(:mod:`tooltransfer_env.correction_structure`) and prints two markdown tables: performance per
+cell and seed, and the structure of each task's constrained rows.  The matrices are saved under
+``--out`` (``<task>-<source>-<replacement>-<seed>.npz``) for the correction figure
+(:mod:`tooltransfer_env.benchmarks.correction_figure`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from threadpoolctl import threadpool_limits
+from tqdm import tqdm
+
+from tooltransfer_env import tools
+from tooltransfer_env.competence import confirmed_plan
+from tooltransfer_env.correction_structure import ConstraintStructure, correction_structure
+from tooltransfer_env.demos import demonstrate, execute_plan, task_model
+from tooltransfer_env.envs.tool_transfer import ToolTransferEnv
+from tooltransfer_env.oracle import CorrectionOracle
+from tooltransfer_env.tasks.base import SUCCESS_THRESHOLD
+from tooltransfer_env.teachers import DEFAULT_TEACHER, load_teacher
+
+TASK_CONSTRAINT = {"hook": "orientation", "sweep": "position", "hammer": "position"}
+"""The constraint type of each task's constrained keyframes (its waypoints' labels)."""
+
+
+@dataclass(frozen=True)
+class CellResult:
+    """One cell and seed: the confirmed plan's performance and the matrix's structure."""
+
+    task: str
+    source_tool: str
+    replacement_tool: str
+    seed: int
+    performance: float
+    structure: ConstraintStructure
+
+
+def within_task_cells() -> list[tuple[str, str, str]]:
+    """The 18 (task, source tool, replacement tool) cells."""
+    return list(itertools.product(tools.TASKS, tools.SOURCE_TOOLS, tools.REPLACEMENT_TOOLS))
+
+
+def run_cell(task: str, source: str, replacement: str, seed: int, teacher: str, out: Path | None):
+    """Collect, score and measure one cell (one core)."""
+    with threadpool_limits(limits=1):
+        env = ToolTransferEnv(task=task, tool=replacement, control_mode="ee_pose")
+        plan = task_model(demonstrate(task, source, seed)).plan()
+        matrix = CorrectionOracle(env, source, teacher).collect(plan, seed=seed)
+        if out is not None:
+            matrix.save(out / f"{task}-{source}-{replacement}-{seed}.npz")
+        performance = execute_plan(env, confirmed_plan(matrix, env), seed=seed)["performance"]
+        env.close()
+    structure = {entry.constraint: entry for entry in correction_structure(matrix)}
+    return CellResult(
+        task, source, replacement, seed, float(performance), structure[TASK_CONSTRAINT[task]]
+    )
+
+
+def competence_table(results: list[CellResult], seeds: list[int]) -> str:
+    """Markdown: performance per cell (rows) and seed (columns), cells ≥ 0.85 per seed."""
+    by_key = {(r.task, r.source_tool, r.replacement_tool, r.seed): r for r in results}
+    lines = [
+        "| task | source | replacement | " + " | ".join(f"seed {s}" for s in seeds) + " |",
+        "|---|---|---|" + "---:|" * len(seeds),
+    ]
+    for cell in within_task_cells():
+        values = " | ".join(f"{by_key[(*cell, s)].performance:.2f}" for s in seeds)
+        lines.append(f"| {' | '.join(cell)} | {values} |")
+    passed = [
+        sum(by_key[(*cell, s)].performance >= SUCCESS_THRESHOLD for cell in within_task_cells())
+        for s in seeds
+    ]
+    lines.append("| **cells ≥ 0.85** | | | " + " | ".join(f"**{p}/18**" for p in passed) + " |")
+    return "\n".join(lines)
+
+
+def structure_table(results: list[CellResult]) -> str:
+    """Markdown: per task, the mean [min, max] structure of its constrained rows."""
+    columns = (
+        ("rotation spread (°)", "rotation_spread_deg"),
+        ("translation spread, 1st axis (mm)", "translation_spread_mm"),
+        ("orthogonal (mm)", "orthogonal_spread_mm"),
+        ("fixed-point residual (mm)", "fixed_point_residual_mm"),
+    )
+    lines = [
+        "| task | rows | matrices | " + " | ".join(name for name, _ in columns) + " |",
+        "|---|---|---:|" + "---|" * len(columns),
+    ]
+    for task in tools.TASKS:
+        entries = [r.structure for r in results if r.task == task]
+        cells = []
+        for _, name in columns:
+            values = np.array([getattr(e, name) for e in entries])
+            cells.append(f"{values.mean():.1f} [{values.min():.1f}, {values.max():.1f}]")
+        lines.append(f"| {task} | {TASK_CONSTRAINT[task]} | {len(entries)} | {' | '.join(cells)} |")
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Command-line entry point."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", default="0,1,2,3,4", help="comma-separated seeds")
+    parser.add_argument(
+        "--teacher", default=DEFAULT_TEACHER, help="teacher profile or module:Class"
+    )
+    parser.add_argument("--workers", type=int, default=1, help="parallel processes (default 1)")
+    parser.add_argument("--out", type=Path, default=None, help="directory to save the matrices")
+    args = parser.parse_args(argv)
+    seeds = [int(seed) for seed in args.seeds.split(",")]
+    load_teacher(args.teacher)
+    if args.out is not None:
+        args.out.mkdir(parents=True, exist_ok=True)
+    jobs = [(*cell, seed) for seed in seeds for cell in within_task_cells()]
+    with ProcessPoolExecutor(args.workers) as pool:
+        futures = [pool.submit(run_cell, *job, args.teacher, args.out) for job in jobs]
+        results = [future.result() for future in tqdm(futures, desc="cells")]
+    print(f"Competence of teacher {args.teacher!r} (performance of the confirmed plan)\n")
+    print(competence_table(results, seeds))
+    print(f"\nStructure of the constrained rows (mean [min, max] over {len(results)} matrices)\n")
+    print(structure_table(results))
+
+
+if __name__ == "__main__":
+    main()
