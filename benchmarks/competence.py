@@ -68,6 +68,18 @@ def run_cell(task: str, source: str, replacement: str, seed: int, teacher: str, 
     )
 
 
+def cell_line(result: CellResult) -> str:
+    """One finished cell as a line of text (printed as the run goes)."""
+    entry = result.structure
+    return (
+        f"{result.task} {result.source_tool} {result.replacement_tool} seed {result.seed}: "
+        f"performance {result.performance:.2f}; {entry.constraint} rows: rotation spread "
+        f"{entry.rotation_spread_deg:.1f}°, translation spread {entry.translation_spread_mm:.1f}"
+        f" mm (orthogonal {entry.orthogonal_spread_mm:.1f}), fixed-point residual "
+        f"{entry.fixed_point_residual_mm:.1f} mm"
+    )
+
+
 def competence_table(results: list[CellResult], seeds: list[int]) -> str:
     """Markdown: performance per cell (rows) and seed (columns), cells ≥ 0.85 per seed."""
     by_key = {(r.task, r.source_tool, r.replacement_tool, r.seed): r for r in results}
@@ -125,7 +137,10 @@ def main(argv: list[str] | None = None) -> None:
     jobs = [(*cell, seed) for seed in seeds for cell in within_task_cells()]
     with ProcessPoolExecutor(args.workers) as pool:
         futures = [pool.submit(run_cell, *job, args.teacher, args.out) for job in jobs]
-        results = [future.result() for future in tqdm(futures, desc="cells")]
+        results = []
+        for future in tqdm(futures, desc="cells"):
+            results.append(future.result())
+            tqdm.write(cell_line(results[-1]))
     print(f"Competence of teacher {args.teacher!r} (performance of the confirmed plan)\n")
     print(competence_table(results, seeds))
     print(f"\nStructure of the constrained rows (mean [min, max] over {len(results)} matrices)\n")

@@ -1,10 +1,13 @@
 """The correction oracle: competent perfect teacher, determinism, pictures, bad input."""
 
+import itertools
+
 import numpy as np
 import pytest
 
 from tooltransfer_env import geometry as geo
 from tooltransfer_env import tools
+from tooltransfer_env.competence import competence
 from tooltransfer_env.correction_plot import correction_field, plot_corrections
 from tooltransfer_env.corrections import CorrectionMatrix
 from tooltransfer_env.demos import demonstrate, execute_plan, task_model
@@ -12,7 +15,13 @@ from tooltransfer_env.envs.tool_transfer import ToolTransferEnv
 from tooltransfer_env.oracle import CorrectionOracle
 from tooltransfer_env.plan import Plan
 from tooltransfer_env.skills.dmp import TaskModel
-from tooltransfer_env.teachers import UNDO, GeometricTeacher, TeacherSettings
+from tooltransfer_env.teachers import (
+    DEFAULT_TEACHER,
+    UNDO,
+    GeometricTeacher,
+    MinimalEffortTeacher,
+    TeacherSettings,
+)
 
 
 def source_plan(task: str, source: str, seed: int = 0) -> Plan:
@@ -143,3 +152,30 @@ def test_bad_input_gives_clear_errors():
         CorrectionOracle(env, "paintbrush", "lazy")
     with pytest.raises(ValueError, match="ee_pose"):
         CorrectionOracle(ToolTransferEnv(task="sweep", tool="mug"), "paintbrush")
+
+
+def test_the_default_teacher_is_minimal_effort_and_same_seed_gives_the_same_matrix():
+    plan = source_plan("hammer", "paintbrush", seed=2)
+    env = ToolTransferEnv(task="hammer", tool="mug", control_mode="ee_pose")
+    oracle = CorrectionOracle(env, "paintbrush")
+    assert isinstance(oracle.teacher, MinimalEffortTeacher)
+    first = oracle.collect(plan, seed=2)
+    assert first.teacher["kind"] == "minimal-effort"
+    assert first == oracle_for("hammer", "mug", "paintbrush", DEFAULT_TEACHER).collect(plan, 2)
+    assert not np.array_equal(first.corrected, oracle.collect(plan, seed=3).corrected)
+    # Tooltip-position rows: the mug's tooltip is on the paintbrush's, up to Eq. 3 noise.
+    position = np.array([c == "position" for c in first.constraints])
+    true_offset = tools.true_transform("hammer", "paintbrush", "mug")
+    mug_tip = env.unwrapped.scene.tool.tooltip_in_tcp("hammer")
+    target = geo.compose(first.original[position], geo.compose(true_offset, mug_tip))
+    placed = geo.compose(first.corrected[position], mug_tip)
+    assert geo.position_distance(placed, target).max() < 0.03
+
+
+@pytest.mark.slow
+def test_the_default_teacher_is_competent_in_the_18_within_task_cells():
+    """Seed 1 here; ``python -m tooltransfer_env.benchmarks.competence`` runs seeds 0-4."""
+    cells = itertools.product(tools.TASKS, tools.SOURCE_TOOLS, tools.REPLACEMENT_TOOLS)
+    results = [competence(task, source, replacement, seed=1) for task, source, replacement in cells]
+    passed = [result for result in results if result.performance >= 0.85]
+    assert len(passed) >= 17, [r for r in results if r.performance < 0.85]

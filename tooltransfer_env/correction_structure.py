@@ -50,14 +50,19 @@ class ConstraintStructure:
 def correction_structure(matrix: CorrectionMatrix) -> tuple[ConstraintStructure, ...]:
     """The structure of ``matrix``'s corrected rows, one entry per constraint type present.
 
+    Every row counts as corrected when the matrix does not say which were.
+
     A matrix without constraint labels has no types to split by: the result is empty.
     """
     if matrix.constraints is None:
         return ()
     constraints = np.array(matrix.constraints)
+    corrected = (
+        np.ones(len(matrix), bool) if matrix.corrected_mask is None else matrix.corrected_mask
+    )
     result = []
     for constraint in CONSTRAINTS:
-        rows = np.flatnonzero(matrix.corrected_mask & (constraints == constraint))
+        rows = np.flatnonzero(corrected & (constraints == constraint))
         if (constraints == constraint).any():
             result.append(_structure(constraint, matrix.original[rows], matrix.corrected[rows]))
     return tuple(result)

@@ -14,6 +14,30 @@ browser:
 An optional ``describe()`` returns JSON-ready facts about the teacher, stored with the matrix.
 :func:`load_teacher` resolves a profile name, ``module:Class`` or a teacher object.
 
+The simulated profiles (:data:`TEACHER_PROFILES`; X the true EE-frame tool transform, the
+*target* the source tool's tooltip pose at the keyframe):
+
+================  ====================  ====================  ==================  ============
+profile           tooltip-position      orientation           free transit        noise,
+                  keyframe              keyframe              keyframe            outliers
+================  ====================  ====================  ==================  ============
+minimal-effort    tooltip on target,    orientation matched,  unchanged unless    3 mm, 1.5°
+(default)         nearest orientation   tooltip nearest the   unreachable or in
+                  in the task's cone    attempted one along   contact: then the
+                  and spin tolerance,   the free axes,        least motion that
+                  scattered in them     scattered along them  makes it safe
+perfect           attempted ∘ X         attempted ∘ X         attempted ∘ X       none
+paper             attempted ∘ X         attempted ∘ X         unchanged           3 mm, 1.5°
+human             attempted ∘ X, spun   attempted ∘ X, slid   unchanged           3 mm, 1.5°
+                  ≤ 20° about normal    ≤ 1.5 cm (tooltip y)
+sloppy            attempted ∘ X         attempted ∘ X         unchanged           8 mm, 4°,
+                                                                                  10 %
+================  ====================  ====================  ==================  ============
+
+The minimal-effort tolerances and free axes are the task's (``Task.teaching``).
+:class:`MinimalEffortTeacher` is the person's model (see its docstring); the others are
+:class:`GeometricTeacher` with different settings.
+
 The :class:`GeometricTeacher` knows the tools' true geometry: at a keyframe
 that constrains the tooltip it returns the pose that puts the replacement tool's task
 tooltip where the source tool's tooltip was (``attempted ∘ X``, X the true EE-frame tool
