@@ -22,6 +22,7 @@ from tooltransfer_env.teachers import (
     MinimalEffortTeacher,
     TeacherSettings,
 )
+from tooltransfer_env.transit_safety import TransitSafety
 
 
 def source_plan(task: str, source: str, seed: int = 0) -> Plan:
@@ -179,3 +180,22 @@ def test_the_default_teacher_is_competent_in_the_18_within_task_cells():
     results = [competence(task, source, replacement, seed=1) for task, source, replacement in cells]
     passed = [result for result in results if result.performance >= 0.85]
     assert len(passed) >= 17, [r for r in results if r.performance < 0.85]
+
+
+def test_an_unsafe_transit_keyframe_is_moved_the_least_to_a_safe_pose():
+    demo = demonstrate("hammer", "spatula", seed=0)
+    poses = demo.keyframe_poses.copy()
+    mug_tip = tools.get("mug").tooltip_in_tcp("hammer")
+    poses[1, 2] -= geo.compose(poses[1], mug_tip)[2] + 0.01  # the mug 1 cm into the table
+    plan = TaskModel(poses, demo.keyframe_times, demo.constraints).plan()
+    exact = TeacherSettings(minimal_effort=True)
+    oracle = oracle_for("hammer", "mug", "spatula", exact)
+    matrix = oracle.collect(plan, seed=0)
+    assert matrix.constraints[1] == "free" and matrix.corrected_mask[1]
+    info = matrix.teacher["keyframe_info"][1]
+    assert info["transit_problem"].startswith("in contact with") and info["transit_safe"]
+    env = oracle.env.unwrapped
+    env.reset(seed=0)
+    assert TransitSafety(env).problem(matrix.corrected[1], env.data) is None
+    assert geo.position_distance(matrix.corrected[1], matrix.original[1]) < 0.15
+    assert not matrix.corrected_mask[[0, -1]].any()  # safe transit poses are left alone
