@@ -111,13 +111,14 @@ class SweepTask(Task):
     teaching: TeachingTolerance = field(
         default_factory=lambda: TeachingTolerance(
             normal_cone=np.radians(10.0),
-            spin_tolerance=np.radians(20.0),
+            spin_tolerance=np.radians(10.0),
             tilt_variability=np.radians(5.0),
-            spin_variability=np.radians(20.0),
+            spin_variability=np.radians(10.0),
         )
     )
     """What a person sweeping tolerates: the face on the stroke's point, pushing within 10° of
-    the sweep direction, the tool leant sideways (spun about the push) by up to 20°."""
+    the sweep direction, the tool leant sideways (spun about the push) by up to 10°: leant by
+    20°, the scrub-brush's wide face lifts an edge off the top and half the pom-poms stay."""
 
     def __post_init__(self) -> None:
         if self.pompoms < 2 or self.pompoms % 2:
