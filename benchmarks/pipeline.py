@@ -36,6 +36,7 @@ from threadpoolctl import threadpool_limits
 from tooltransfer_env import geometry as geo
 from tooltransfer_env.baselines import GroundTruthTransform, load_learner
 from tooltransfer_env.benchmarks.cells import Cell, Unit
+from tooltransfer_env.correction_structure import structure_columns
 from tooltransfer_env.corrections import CorrectionMatrix
 from tooltransfer_env.demos import demonstrate, execute_plan, task_model
 from tooltransfer_env.envs.tool_transfer import ToolTransferEnv
@@ -230,6 +231,7 @@ def _run_unit(job: UnitJob) -> Iterator[Event]:
     if not cells:
         return
     matrix, corrections_s = collect_corrections(job)
+    structure = structure_columns(matrix)
     fits: dict[str, _Fit] = {}
     for name in dict.fromkeys(c.learner for c in cells):
         if name != GROUND_TRUTH:
@@ -253,6 +255,7 @@ def _run_unit(job: UnitJob) -> Iterator[Event]:
                 "tooltip_similar": similar,
                 "fit_s": fit.seconds,
                 "corrections_s": corrections_s,
+                **structure,
             }
             if fit.error is not None:
                 yield _record(cell, status="failed", error=fit.error, **common)
