@@ -1,0 +1,105 @@
+"""The browser teacher in a real browser: tooltransfer-teach served, headless chromium driving it.
+
+A person's session on the default task (hammer, 7 keyframes): nudges, a typed pose, an
+unreachable pose refused, a keyframe confirmed unchanged, an undo; the saved matrix must hold
+exactly the poses the page showed when Confirm was pressed.
+"""
+
+from __future__ import annotations
+
+import ipaddress
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from tooltransfer_env.benchmarks.browser import (
+    CHROMIUM,
+    INSTALL_HINT,
+    TeachPage,
+    chromium_page,
+    teach_app,
+)
+from tooltransfer_env.corrections import CorrectionMatrix
+
+KEYFRAMES = 7  # the hammer task's plan
+
+
+def listening_addresses(port: int) -> set[str]:
+    """Local addresses of the sockets listening on TCP ``port`` (from /proc/net/tcp*)."""
+    found = set()
+    for table, size in (("/proc/net/tcp", 4), ("/proc/net/tcp6", 16)):
+        lines = Path(table).read_text().splitlines()[1:] if Path(table).exists() else []
+        for line in lines:
+            local, _, state = line.split()[1:4]
+            address, hex_port = local.split(":")
+            if int(hex_port, 16) != port or state != "0A":  # 0A: LISTEN
+                continue
+            raw = bytes.fromhex(address)
+            words = [raw[i : i + 4][::-1] for i in range(0, size, 4)]  # little-endian words
+            found.add(str(ipaddress.ip_address(b"".join(words))))
+    return found
+
+
+def test_chromium_is_installed():
+    assert CHROMIUM.exists(), f"{CHROMIUM} is missing: {INSTALL_HINT}"
+
+
+@pytest.mark.slow
+def test_a_person_corrects_every_keyframe_in_the_browser(tmp_path):
+    out = tmp_path / "person.npz"
+    expected: list[np.ndarray] = []
+    with teach_app(out) as app, chromium_page(app.url) as page:
+        assert listening_addresses(app.port) == {"127.0.0.1"}, "must listen on loopback only"
+        person = TeachPage(page)
+
+        person.wait_keyframe(0, KEYFRAMES)
+        _, attempted = person.readout()
+        far = np.array([0.85, 0.45, 0.7, 0.0, 0.0, 1.0, 0.0])  # in the workspace box, out of reach
+        person.type_pose(far)
+        assert "unreachable" in person.message()
+        person.button("Confirm").click()
+        page.get_by_text("this pose is unreachable").wait_for()
+        np.testing.assert_allclose(person.nudge("Back to attempted pose"), attempted)
+        person.nudge("+X")
+        person.nudge("+X")
+        expected.append(person.nudge("-Rz"))
+        assert not np.allclose(expected[0], attempted)
+        person.button("Confirm").click()
+
+        person.wait_keyframe(1, KEYFRAMES)
+        _, attempted = person.readout()
+        typed = attempted + np.array([0.0, 0.0, 0.012, 0, 0, 0, 0])
+        expected.append(person.type_pose(typed))
+        np.testing.assert_allclose(expected[1], typed, atol=1e-12)
+        person.button("Confirm").click()
+
+        person.wait_keyframe(2, KEYFRAMES)
+        expected.append(person.readout()[1])  # the attempted pose
+        person.button("Confirm unchanged").click()
+
+        person.wait_keyframe(3, KEYFRAMES)
+        person.nudge("+Z")
+        person.button("Confirm").click()
+        person.wait_keyframe(4, KEYFRAMES)
+        person.button("Undo last confirmation").click()  # takes back keyframe 3
+        person.wait_keyframe(3, KEYFRAMES)
+        expected.append(person.nudge("-Y"))
+        person.button("Confirm").click()
+
+        for index, button in zip(range(4, KEYFRAMES), ("-X", "+Y", "+Z"), strict=True):
+            person.wait_keyframe(index, KEYFRAMES)
+            expected.append(person.nudge(button))
+            person.button("Confirm").click()
+        assert app.process.wait(timeout=60) == 0, app.output()
+    assert f"Saved {out}" in app.output()
+
+    matrix = CorrectionMatrix.load(out)
+    assert len(matrix) == KEYFRAMES
+    np.testing.assert_allclose(matrix.corrected, np.array(expected), rtol=0, atol=1e-12)
+    assert matrix.corrected_mask.tolist() == [True, True, False, True, True, True, True]
+    assert matrix.reachable.all()
+    assert matrix.teacher["kind"] == "person"
+    seconds = [info["seconds"] for info in matrix.teacher["keyframe_info"]]
+    assert len(seconds) == KEYFRAMES and all(s > 0 for s in seconds)
+    assert not (tmp_path / "person.partial.npz").exists()

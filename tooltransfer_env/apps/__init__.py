@@ -1,0 +1,1 @@
+"""Applications on top of the benchmark: the browser teacher (``tooltransfer-teach``)."""
