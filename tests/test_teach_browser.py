@@ -7,9 +7,6 @@ exactly the poses the page showed when Confirm was pressed.
 
 from __future__ import annotations
 
-import ipaddress
-from pathlib import Path
-
 import numpy as np
 import pytest
 
@@ -18,27 +15,12 @@ from tooltransfer_env.benchmarks.browser import (
     INSTALL_HINT,
     TeachPage,
     chromium_page,
+    listening_addresses,
     teach_app,
 )
 from tooltransfer_env.corrections import CorrectionMatrix
 
 KEYFRAMES = 7  # the hammer task's plan
-
-
-def listening_addresses(port: int) -> set[str]:
-    """Local addresses of the sockets listening on TCP ``port`` (from /proc/net/tcp*)."""
-    found = set()
-    for table, size in (("/proc/net/tcp", 4), ("/proc/net/tcp6", 16)):
-        lines = Path(table).read_text().splitlines()[1:] if Path(table).exists() else []
-        for line in lines:
-            local, _, state = line.split()[1:4]
-            address, hex_port = local.split(":")
-            if int(hex_port, 16) != port or state != "0A":  # 0A: LISTEN
-                continue
-            raw = bytes.fromhex(address)
-            words = [raw[i : i + 4][::-1] for i in range(0, size, 4)]  # little-endian words
-            found.add(str(ipaddress.ip_address(b"".join(words))))
-    return found
 
 
 def test_chromium_is_installed():

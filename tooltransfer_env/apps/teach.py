@@ -21,6 +21,7 @@ undo, and a session started again for the same task, tools and seed resumes from
 from __future__ import annotations
 
 import argparse
+import ipaddress
 import math
 import queue
 import re
@@ -53,7 +54,6 @@ DEFAULT_HOST = "127.0.0.1"
 DEFAULT_PORT = 8080
 DEFAULT_TASK, DEFAULT_SOURCE, DEFAULT_REPLACEMENT = "hammer", "hammer", "mug"
 """The session ``tooltransfer-teach`` starts without arguments (hammering: 7 keyframes)."""
-LOOPBACK_HOSTS = ("127.0.0.1", "localhost", "::1")
 
 NUDGE_STEP_M = 0.005
 """Translation (m) of one nudge."""
@@ -138,6 +138,20 @@ def nudged(pose: Array, button: str, pivot: Array) -> Array:
         position = pivot + geo.rotate(turn, pose[:3] - pivot)
         return geo.make_pose(position, geo.multiply(turn, pose[3:]))
     raise PageInputError(f"unknown nudge {button!r}; valid: {', '.join([*MOVES, *TURNS])}")
+
+
+def exposure_warning(host: str) -> str | None:
+    """The warning due when the page listens on ``host`` (None for a loopback address)."""
+    try:
+        loopback = host == "localhost" or ipaddress.ip_address(host).is_loopback
+    except ValueError:  # a host name: it may resolve to any interface
+        loopback = False
+    if loopback:
+        return None
+    return (
+        f"the teaching page listens on {host}, not on loopback: anyone who can reach this "
+        "address can move the arm and confirm corrections"
+    )
 
 
 def partial_path(out: str | Path) -> Path:
@@ -233,6 +247,10 @@ class BrowserTeacher:
             try:
                 serial, answer = self._answers_queue.get(timeout=_WAIT)
             except queue.Empty:
+                if self.server is None:
+                    raise RuntimeError(
+                        f"the teaching page was closed before keyframe {index} was answered"
+                    ) from None
                 continue
             if serial == self._serial:
                 break
@@ -261,12 +279,9 @@ class BrowserTeacher:
     # ------------------------------------------------------------------ page
 
     def _start_server(self) -> None:
-        if self.host not in LOOPBACK_HOSTS:
-            warnings.warn(
-                f"the teaching page listens on {self.host}, not loopback: anyone who can reach "
-                "this address can move the arm and confirm corrections",
-                stacklevel=3,
-            )
+        warning = exposure_warning(self.host)
+        if warning is not None:
+            warnings.warn(warning, stacklevel=3)
         server = viser.ViserServer(host=self.host, port=self.port, verbose=False)
         self.server = server
         server.scene.set_up_direction("+z")
@@ -284,9 +299,7 @@ class BrowserTeacher:
         self._confirm = gui.add_button("Confirm", color="green")
         self._unchanged = gui.add_button("Confirm unchanged")
         self._undo = gui.add_button("Undo last confirmation", color="red")
-        self._gizmo = server.scene.add_transform_controls(
-            "/gizmo", scale=0.12, depth_test=False, line_width=3.0
-        )
+        self._add_gizmo(geo.IDENTITY_POSE)
         self._moves.on_click(lambda event: self._on_nudge(event.target.value))
         self._turns.on_click(lambda event: self._on_nudge(event.target.value))
         self._typed.on_update(lambda event: self._on_typed(event.target.value))
@@ -294,7 +307,6 @@ class BrowserTeacher:
         self._confirm.on_click(lambda _: self._on_confirm())
         self._unchanged.on_click(lambda _: self._on_unchanged())
         self._undo.on_click(lambda _: self._on_undo())
-        self._gizmo.on_update(self._on_gizmo)
         server.on_client_connect(lambda _: self._on_connect())
         self._enable(False)
         print(f"Correct the keyframes at {self.url}", flush=True)
@@ -320,6 +332,19 @@ class BrowserTeacher:
                 f"**{session.task}** with **{session.replacement_tool}** instead of "
                 f"**{session.source_tool}** (seed {session.seed}): waiting for the arm…"
             )
+
+    def _add_gizmo(self, pose: Array) -> None:
+        """The gripper's transform gizmo at ``pose`` (made anew after a malformed drag)."""
+        assert self.server is not None
+        self._gizmo = self.server.scene.add_transform_controls(
+            "/gizmo",
+            scale=0.12,
+            depth_test=False,
+            line_width=3.0,
+            position=pose[:3],
+            wxyz=pose[3:],
+        )
+        self._gizmo.on_update(self._on_gizmo)
 
     def _enable(self, enabled: bool) -> None:
         # (viser's button groups cannot be disabled; their events are checked like all others)
@@ -400,7 +425,7 @@ class BrowserTeacher:
 
     def _reject(self, text: str) -> None:
         self.rejections += 1
-        self._message.content = f"**Rejected:** {text}"
+        self._message.content = f"**Rejected** ({self.rejections}): {text}"
 
     # ------------------------------------------------------------------ page events
 
@@ -423,7 +448,7 @@ class BrowserTeacher:
                 pose = check_page_pose(event.target.position, event.target.wxyz)
             except PageInputError as error:
                 self._reject(str(error))
-                self._gizmo.position, self._gizmo.wxyz = self._target[:3], self._target[3:]
+                self._add_gizmo(self._target)  # its stored pose may be malformed too
                 return
             self._inputs += 1
             self._set_target(pose, move_gizmo=False)
@@ -510,7 +535,7 @@ class BrowserTeacher:
         corrections = [a.correction for a in self._answers]
         CorrectionMatrix(
             np.array([k.attempted for k in keyframes]),
-            np.array([geo.as_pose(c.pose) for c in corrections]),
+            np.array([c.pose for c in corrections]),
             task=session.task,
             source_tool=session.source_tool,
             replacement_tool=session.replacement_tool,
