@@ -93,6 +93,16 @@ class Session:
         self.thread.join(timeout=30)
 
 
+def wait_until(condition, timeout=TIMEOUT):
+    """Whether ``condition()`` became true within ``timeout`` seconds."""
+    deadline = time.monotonic() + timeout
+    while not condition():
+        if time.monotonic() > deadline:
+            return False
+        time.sleep(0.02)
+    return True
+
+
 def message(**fields):
     return msgspec.msgpack.encode(fields)
 
@@ -186,6 +196,7 @@ def test_a_typed_pose_is_normalized():
         check_page_pose(["a", "b", "c"], (1, 0, 0, 0))
 
 
+@pytest.mark.slow
 def test_malformed_page_messages_are_rejected_without_harm(session):
     teacher = session.teacher
     session.wait_keyframe(0)
@@ -223,6 +234,7 @@ def test_malformed_page_messages_are_rejected_without_harm(session):
     for kind, frame in malformed.items():
         before = teacher.rejections
         session.send(frame)
+        wait_until(lambda: teacher.rejections > before, timeout=3.0)  # the handlers run in a pool
         assert session.error is None and session.thread.is_alive(), kind
         assert teacher._active is not None and teacher._active.index == 1, kind
         np.testing.assert_array_equal(teacher._target, target, err_msg=kind)
@@ -233,12 +245,20 @@ def test_malformed_page_messages_are_rejected_without_harm(session):
     }
 
     far = [0.85, 0.45, 0.7]  # in the workspace box, out of the arm's reach
-    session.send(gizmo(far, [0.0, 0.0, 1.0, 0.0]), gui(teacher._confirm, True))
+    updates = teacher.updates
+    session.send(gizmo(far, [0.0, 0.0, 1.0, 0.0]))
+    assert wait_until(lambda: teacher.updates > updates)
+    before = teacher.rejections
+    session.send(gui(teacher._confirm, True))
+    assert wait_until(lambda: teacher.rejections > before)
     assert not teacher._reachable and teacher._active.index == 1
     assert "unreachable" in teacher._message.content
     assert teacher.partial.read_bytes() == partial
 
-    session.send(gizmo(p, q), gui(teacher._confirm, True))
+    updates = teacher.updates
+    session.send(gizmo(p, q))
+    assert wait_until(lambda: teacher.updates > updates)
+    session.send(gui(teacher._confirm, True))
     session.wait_keyframe(2)
     saved = CorrectionMatrix.load(teacher.partial)
     assert len(saved) == 2 and saved.teacher["partial"] and saved.teacher["kind"] == "person"
@@ -246,6 +266,7 @@ def test_malformed_page_messages_are_rejected_without_harm(session):
     assert saved.corrected_mask.tolist() == [False, True]
 
 
+@pytest.mark.slow
 def test_a_restarted_session_resumes_from_the_partial_matrix(tmp_path):
     partial = tmp_path / "m.partial.npz"
     first = Session(partial)
