@@ -164,7 +164,7 @@ class TeachPage:
     def nudge(self, button: str) -> np.ndarray:
         """Press a nudge button (``+X``, ``-Rz``, ...); return the pose shown after it."""
         count, _ = self.readout()
-        return self._after(lambda: self.button(button).click(), count)
+        return self._after(lambda: self.press(button), count)
 
     def type_pose(self, pose: np.ndarray) -> np.ndarray:
         """Type ``pose`` into the pose field; return the pose shown after it."""
@@ -172,6 +172,14 @@ class TeachPage:
         field = self.page.get_by_role("textbox").first
         text = " ".join(repr(float(v)) for v in pose)
         return self._after(lambda: (field.fill(text), field.press("Enter")), count)
+
+    def press(self, name: str) -> None:
+        """Click the button ``name`` with a DOM click event.
+
+        (No wait for the software-rendered page to settle, which can take seconds on a
+        loaded machine.)
+        """
+        self.button(name).dispatch_event("click")
 
     def button(self, name: str) -> object:
         """The page's button labelled exactly ``name``."""

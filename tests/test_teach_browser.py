@@ -40,39 +40,39 @@ def test_a_person_corrects_every_keyframe_in_the_browser(tmp_path):
         far = np.array([0.85, 0.45, 0.7, 0.0, 0.0, 1.0, 0.0])  # in the workspace box, out of reach
         person.type_pose(far)
         assert "unreachable" in person.message()
-        person.button("Confirm").click()
+        person.press("Confirm")
         page.get_by_text("this pose is unreachable").wait_for()
         np.testing.assert_allclose(person.nudge("Back to attempted pose"), attempted)
         person.nudge("+X")
         person.nudge("+X")
         expected.append(person.nudge("-Rz"))
         assert not np.allclose(expected[0], attempted)
-        person.button("Confirm").click()
+        person.press("Confirm")
 
         person.wait_keyframe(1, KEYFRAMES)
         _, attempted = person.readout()
         typed = attempted + np.array([0.0, 0.0, 0.012, 0, 0, 0, 0])
         expected.append(person.type_pose(typed))
         np.testing.assert_allclose(expected[1], typed, atol=1e-12)
-        person.button("Confirm").click()
+        person.press("Confirm")
 
         person.wait_keyframe(2, KEYFRAMES)
         expected.append(person.readout()[1])  # the attempted pose
-        person.button("Confirm unchanged").click()
+        person.press("Confirm unchanged")
 
         person.wait_keyframe(3, KEYFRAMES)
         person.nudge("+Z")
-        person.button("Confirm").click()
+        person.press("Confirm")
         person.wait_keyframe(4, KEYFRAMES)
-        person.button("Undo last confirmation").click()  # takes back keyframe 3
+        person.press("Undo last confirmation")  # takes back keyframe 3
         person.wait_keyframe(3, KEYFRAMES)
         expected.append(person.nudge("-Y"))
-        person.button("Confirm").click()
+        person.press("Confirm")
 
         for index, button in zip(range(4, KEYFRAMES), ("-X", "+Y", "+Z"), strict=True):
             person.wait_keyframe(index, KEYFRAMES)
             expected.append(person.nudge(button))
-            person.button("Confirm").click()
+            person.press("Confirm")
         assert app.process.wait(timeout=60) == 0, app.output()
     assert f"Saved {out}" in app.output()
 

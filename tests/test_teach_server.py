@@ -234,7 +234,7 @@ def test_malformed_page_messages_are_rejected_without_harm(session):
     for kind, frame in malformed.items():
         before = teacher.rejections
         session.send(frame)
-        wait_until(lambda: teacher.rejections > before, timeout=3.0)  # the handlers run in a pool
+        wait_until(lambda b=before: teacher.rejections > b, timeout=3.0)  # handlers run in a pool
         assert session.error is None and session.thread.is_alive(), kind
         assert teacher._active is not None and teacher._active.index == 1, kind
         np.testing.assert_array_equal(teacher._target, target, err_msg=kind)

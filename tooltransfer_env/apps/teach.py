@@ -174,7 +174,7 @@ class BrowserTeacher:
             it can control the session).
         port: TCP port (0: any free port; viser takes the next free one if it is taken).
         partial: file the answers so far are saved to after every confirmation, and resumed
-            from when it matches the session (default: ``teach_<task>_<source>_<replacement>
+            from when it matches the session (default: ``<task>_<source>_<replacement>
             _seed<seed>.partial.npz`` in the working directory).
     """
 
@@ -227,7 +227,7 @@ class BrowserTeacher:
         self._arm_qpos = env.scene.arm.qpos
         if self.partial is None:
             self.partial = Path(
-                f"teach_{self._task}_{session.source_tool}_{session.replacement_tool}"
+                f"{self._task}_{session.source_tool}_{session.replacement_tool}"
                 f"_seed{session.seed}.partial.npz"
             )
         self._answers, self._resumed = [], self._load_partial(session)
@@ -607,7 +607,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         "--out",
         type=Path,
         default=None,
-        help="matrix file (default: teach_<task>_<source>_<replacement>_seed<seed>.npz)",
+        help="matrix file (default: <task>_<source>_<replacement>_seed<seed>.npz, the grid's name)",
     )
     parser.add_argument(
         "--host", default=DEFAULT_HOST, help="address to listen on (default 127.0.0.1; others warn)"
@@ -622,7 +622,8 @@ def run(args: argparse.Namespace) -> Path:
     """One correction session as the command line describes it; return the matrix's path."""
     task = check_choice("task", args.task, tasks.names())
     source, replacement = tools.get(args.source).name, tools.get(args.replacement).name
-    out = args.out or Path(f"teach_{task}_{source}_{replacement}_seed{args.seed}.npz")
+    # The grid's name for this unit's matrix: it can be dropped into a results directory.
+    out = args.out or Path(f"{task}_{source}_{replacement}_seed{args.seed}.npz")
     if not 0 <= args.port <= 65535:
         raise ValueError(f"--port must be in 0..65535; got {args.port}")
     # Same plan and episode as the benchmark grid's unit (randomized layout, this seed).
