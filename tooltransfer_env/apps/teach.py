@@ -31,7 +31,7 @@ import time
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import mujoco
 import numpy as np
@@ -47,8 +47,11 @@ from tooltransfer_env.envs.tool_transfer import WORKSPACE_HIGH, WORKSPACE_LOW, T
 from tooltransfer_env.geometry import Array
 from tooltransfer_env.oracle import CorrectionOracle
 from tooltransfer_env.robot.ik import InverseKinematics
-from tooltransfer_env.teachers import UNDO, Correction, Keyframe, TeachingSession, _Undo
+from tooltransfer_env.teachers import UNDO, Correction, Keyframe, TeachingSession
 from tooltransfer_env.validation import check_choice
+
+if TYPE_CHECKING:
+    from tooltransfer_env.teachers import _Undo
 
 DEFAULT_HOST = "127.0.0.1"
 DEFAULT_PORT = 8080
