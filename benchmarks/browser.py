@@ -36,9 +36,9 @@ CHROMIUM_ARGS = (
 INSTALL_HINT = "install Debian's chromium: apt-get update && apt-get install -y chromium"
 START_TIMEOUT = 180.0
 """Seconds the app may take to plan the task and start serving (2 loaded cores)."""
-PAGE_TIMEOUT = 60_000
+PAGE_TIMEOUT = 180_000
 """Milliseconds a page element may take to appear."""
-VIEWPORT = {"width": 1024, "height": 640}
+VIEWPORT = {"width": 800, "height": 500}
 """Page size (software WebGL redraws every pixel: smaller is lighter on the CPU)."""
 _URL = re.compile(r"Correct the keyframes at (http://\S+)")
 _POSE = re.compile(r"pose #(\d+): \[([^\]]*)\]")

@@ -18,13 +18,16 @@ import re
 from pathlib import Path
 
 from tooltransfer_env.benchmarks.browser import TeachPage, chromium_page, teach_app
+from tooltransfer_env.plan import CONSTRAINTS
 
 STEP_GAIN_MM = 0.05
 """A nudge is kept only when it brings the tooltips this much closer (display precision)."""
 MAX_PASSES = 4
 """Passes over the three axes at one keyframe."""
 _DISTANCE = re.compile(r"Tooltip to ghost tooltip: ([\d.]+) mm")
-_HEADER = re.compile(r"Keyframe (\d+) / (\d+) · t = [\d.]+ s · constraint (\w+)")
+_HEADER = re.compile(
+    rf"Keyframe (\d+) / (\d+) · t = [\d.]+ s · constraint ({'|'.join(CONSTRAINTS)})"
+)
 
 
 def _distance(person: TeachPage) -> float:
