@@ -142,6 +142,7 @@ def session(tmp_path):
     running.close()
 
 
+@pytest.mark.slow
 def test_the_page_listens_on_loopback_only(session):
     session.wait_keyframe(0)
     port = session.teacher.server.get_port()
