@@ -12,3 +12,26 @@ def test_demo_tracks_targets_and_saves_a_picture(tmp_path, capsys):
     assert matplotlib.image.imread(picture).shape[:2] == (96, 96)
     output = capsys.readouterr().out
     assert "max error" in output and f"saved {picture}" in output
+
+
+def test_demo_writes_a_playable_video(tmp_path):
+    import imageio.v3 as iio
+
+    video = tmp_path / "demo.mp4"
+    demo.main(
+        [
+            "--targets",
+            "2",
+            "--size",
+            "64",
+            "--picture",
+            str(tmp_path / "d.png"),
+            "--video",
+            str(video),
+        ]
+    )
+    frames = iio.imread(video)  # decoded by ffmpeg (imageio-ffmpeg)
+    # 2 segments of 1.5 s at 25 frames per second of simulated time, read back from the file.
+    assert frames.shape[1:] == (64, 64, 3)
+    assert abs(frames.shape[0] - 2 * demo.SEGMENT_DURATION * 25) <= 2
+    assert frames.std() > 0  # a picture, not a blank

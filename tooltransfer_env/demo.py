@@ -2,7 +2,8 @@
 
 ``tooltransfer-demo`` samples reachable tabletop TCP poses (seeded), follows a min-jerk path
 through them with the task-space controller in the arm scene, prints how closely the TCP
-passed each target, and saves a rendered picture of the final state.
+passed each target, and saves a rendered picture of the final state (and, with ``--video``, an
+mp4 of the whole run; needs the ``video`` extra).
 """
 
 from __future__ import annotations
@@ -21,13 +22,18 @@ from tooltransfer_env.robot import (
     tabletop_targets,
 )
 from tooltransfer_env.robot.names import HOME_KEY
+from tooltransfer_env.video import FrameRecorder
 
 SEGMENT_DURATION = 1.5
 """Seconds per segment between targets."""
 
 
-def run(targets: int, seed: int, picture: Path, size: int) -> float:
-    """Follow ``targets`` random tabletop poses; print errors, save a picture, return max mm."""
+def run(targets: int, seed: int, picture: Path, size: int, video: Path | None = None) -> float:
+    """Follow ``targets`` random tabletop poses; print errors, save a picture, return max mm.
+
+    With ``video``, every control step is a candidate frame (:class:`FrameRecorder` keeps
+    real-time frames) and the run is written there as an mp4.
+    """
     model = mujoco.MjModel.from_xml_path(str(assets.arm_scene_xml()))
     data = mujoco.MjData(model)
     mujoco.mj_resetDataKeyframe(
@@ -37,7 +43,14 @@ def run(targets: int, seed: int, picture: Path, size: int) -> float:
     poses = tabletop_targets(ForwardKinematics(model), targets, np.random.default_rng(seed))
     controller = TaskSpaceController(model)
     path = controller.keyframe_path(data, poses, np.full(targets, SEGMENT_DURATION))
-    trace = follow(model, data, path, controller=controller)
+    recorder = None if video is None else FrameRecorder(model, size=(size, size))
+    trace = follow(
+        model,
+        data,
+        path,
+        controller=controller,
+        on_control_step=None if recorder is None else recorder.capture,
+    )
     print(f"{'target':>6} {'x':>7} {'y':>7} {'z':>7} {'error mm':>9} {'error °':>8}")
     for i, (pose, mm, rad) in enumerate(
         zip(poses, trace.position_errors * 1e3, trace.rotation_errors, strict=True)
@@ -57,6 +70,8 @@ def run(targets: int, seed: int, picture: Path, size: int) -> float:
 
     plt.imsave(picture, image)
     print(f"saved {picture}")
+    if recorder is not None:
+        print(f"saved {recorder.save(video)} ({len(recorder.frames)} frames)")
     return worst
 
 
@@ -72,8 +87,11 @@ def main(argv: list[str] | None = None) -> None:
         help="where to save the rendered picture (default demo.png)",
     )
     parser.add_argument("--size", type=int, default=480, help="picture size in pixels")
+    parser.add_argument(
+        "--video", type=Path, default=None, help="also write an mp4 of the run here (video extra)"
+    )
     args = parser.parse_args(argv)
-    run(args.targets, args.seed, args.picture, args.size)
+    run(args.targets, args.seed, args.picture, args.size, args.video)
 
 
 if __name__ == "__main__":

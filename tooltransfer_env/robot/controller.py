@@ -20,6 +20,7 @@ A path is anything with ``pose_at(t)`` and ``keyframe_times`` in seconds from it
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -156,13 +157,15 @@ def follow(
     path: TimedPath,
     frame_skip: int = 10,
     controller: TaskSpaceController | None = None,
+    on_control_step: Callable[[mujoco.MjData], None] | None = None,
 ) -> FollowTrace:
     """Run the physics while a controller follows ``path``; measure it at the keyframe times.
 
     One control step every ``frame_skip`` physics steps, until the last keyframe time; each
     keyframe is measured at the first physics step at or after its time (no settling).
     ``data`` must have current kinematics (e.g. after ``mj_forward``). Without a
-    ``controller``, one driving the arm's ``tcp`` is built.
+    ``controller``, one driving the arm's ``tcp`` is built. ``on_control_step(data)`` runs after
+    each control step's physics (e.g. to render video frames).
     """
     if frame_skip < 1:
         raise ValueError(f"frame_skip must be >= 1; got {frame_skip}")
@@ -182,6 +185,8 @@ def follow(
                 mujoco.mj_kinematics(model, data)  # mj_step leaves the pre-step kinematics
                 achieved[next_keyframe] = controller.current_pose(data)
                 next_keyframe += 1
+        if on_control_step is not None:
+            on_control_step(data)
     planned = np.stack([path.pose_at(t) for t in times])
     position_errors, rotation_errors = pose_distance(achieved, planned)
     return FollowTrace(times, achieved, position_errors, rotation_errors, failures, steps)
