@@ -82,8 +82,9 @@ class ResultsDir:
             raise ValueError(f"results directory {self.path} is not writable")
         self._check_config()
         try:  # before any work: a cell finished but not savable would be lost
-            with open(self.cells_path, "a", encoding="utf-8"):
-                pass
+            if self.cells_path.exists() or self.cells_path.is_symlink():
+                with open(self.cells_path, "a", encoding="utf-8"):
+                    pass
         except OSError as error:
             raise ValueError(
                 f"cannot write {self.cells_path}: {error}; fix its permissions or use "
