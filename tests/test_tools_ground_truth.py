@@ -134,4 +134,4 @@ def test_tooltip_similar_pairs_per_replacement_tool_are_the_ones_the_readme_stat
         for replacement in tools.REPLACEMENT_TOOLS
     }
     print(f"\ntooltip-similar across-task pairs (of 18; paper: mug 12, scrub-brush 10): {counts}")
-    assert counts == {"mug": 6, "scrub-brush": 2}
+    assert counts == {"mug": 2, "scrub-brush": 4}

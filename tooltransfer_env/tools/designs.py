@@ -19,7 +19,9 @@ hammer       sweep   head side (cheek)            the widest flat face, 11 cm al
 hammer       hammer  face                         what a hammer strikes with
 spatula      hook    blade tip (top face)         a turner's blade reaches over and pulls
                                                   like a hoe
-spatula      sweep   blade tip (same face)        the same blade pushes crumbs along
+spatula      sweep   blade edge (underside)       the front of the blade pushes like a
+                                                  scraper, underside leading; the top face,
+                                                  hand leading, swept 0.70 (seeds 0-4)
 spatula      hammer  blade underside              pressing flat is a turner's job (a burger)
 mug          hook    rim (lip opposite handle)    the lip catches behind the box like a scoop
 mug          sweep   rim (same lip)               a cup scoops crumbs with its rim
@@ -267,20 +269,22 @@ def spatula() -> ToolDesign:
         "blade_under": frame_pose(
             blade_start + 0.5 * blade_length * along - half * normal, -normal, along
         ),
-        # The top face just behind the front edge, mid-width: it pulls and pushes like a hoe.
+        # Just behind the front edge, mid-width: the top face pulls like a hoe, the underside
+        # leads a push like a scraper's.
         "blade_tip": frame_pose(front - 0.008 * along + half * normal, normal, along),
+        "blade_edge": frame_pose(front - 0.008 * along - half * normal, -normal, along),
     }
     tilt = np.radians(15.0)
     arm = np.cos(tilt) * normal - np.sin(tilt) * along
     return ToolDesign(
         name="spatula",
-        description="28 cm nylon turner (source tool): blade tip hooks and sweeps, "
+        description="28 cm nylon turner (source tool): blade tip hooks, blade edge sweeps, "
         "blade underside hammers",
         role="source",
         parts=parts,
         grasp=grasp_pose([0.0, 0.0, 0.05], approach=-arm, closing=[-1.0, 0.0, 0.0]),
         tooltips=tooltips,
-        task_tooltips={"hook": "blade_tip", "sweep": "blade_tip", "hammer": "blade_under"},
+        task_tooltips={"hook": "blade_tip", "sweep": "blade_edge", "hammer": "blade_under"},
         coacd_threshold=0.02,
         coacd_max_pieces=8,
         rgba=(0.78, 0.22, 0.16, 1.0),
