@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import os
 
 import matplotlib.image
@@ -26,12 +27,11 @@ def test_render_tool_draws_the_tool_and_places_every_label_in_the_panel():
     expected = ["TCP", "back (hook)", "bristles (sweep)", "end (hammer)"]
     assert sorted(label for label, _ in labels) == expected
     # A tooltip two tasks share is drawn once, labelled with both.
-    _, mug_labels = picture.render_tool(tools.get("mug"))
-    assert sorted(label for label, _ in mug_labels) == [
-        "TCP",
-        "bottom (hammer)",
-        "rim (hook, sweep)",
-    ]
+    sharing = dataclasses.replace(
+        tools.get("mug"), task_tooltips={"hook": "rim", "sweep": "rim", "hammer": "bottom"}
+    )
+    _, shared = picture.render_tool(sharing)
+    assert sorted(label for label, _ in shared) == ["TCP", "bottom (hammer)", "rim (hook, sweep)"]
     for _, (column, row) in labels:
         assert 0 <= column < width and 0 <= row < height
 

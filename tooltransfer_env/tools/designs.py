@@ -2,8 +2,10 @@
 
 Frames follow :mod:`tooltransfer_env.tools.frames`.  Each tool is used the way a person uses
 that object for each task (paper Fig. 2 and 11: the robot hooks and sweeps with the
-paintbrush's bristle end and hammers with its base), and one working surface serves
-several tasks where real use does:
+paintbrush's bristle end and hammers with its base).  One working end serves several tasks
+where real use does (the brush's bristle end, the turner's blade front); its two faces are
+separate tooltips, because in these scenes a sweep with the hand leading (the hook face)
+swept only 0.70-0.80 of the pom-poms:
 
 ===========  ======  ===========================  ==========================================
 tool         task    part used (tooltip)          why
@@ -24,7 +26,8 @@ spatula      sweep   blade edge (underside)       the front of the blade pushes 
                                                   hand leading, swept 0.70 (seeds 0-4)
 spatula      hammer  blade underside              pressing flat is a turner's job (a burger)
 mug          hook    rim (lip opposite handle)    the lip catches behind the box like a scoop
-mug          sweep   rim (same lip)               a cup scoops crumbs with its rim
+mug          sweep   side wall near the base      the wall pushes, bottom down; the rim
+                                                  would pass 1.5 cm over the box top
 mug          hammer  bottom                       the flat, hard base is what people knock
                                                   with
 scrub-brush  hook    back (near the free end)     the flat wooden back pulls; it faces the
@@ -317,20 +320,22 @@ def mug() -> ToolDesign:
     rim_x = -0.5 * (radius + inner_radius)
     tooltips = {
         "bottom": frame_pose([0.0, 0.0, 0.0], [0.0, 0.0, -1.0], [-1.0, 0.0, 0.0]),
-        # The lip opposite the handle, the opening facing the work: it scoops.
+        # The wall opposite the handle, 1.2 cm above the base: it pushes.
+        "side_wall": frame_pose([-radius, 0.0, 0.012], [-1.0, 0.0, 0.0], [0.0, 0.0, -1.0]),
+        # The lip opposite the handle, the opening facing the work: it catches.
         "rim": frame_pose([rim_x, 0.0, height], [0.0, 0.0, 1.0], [-1.0, 0.0, 0.0]),
     }
     bend = np.radians(45.0)
     outward = np.array([np.cos(bend), 0.0, np.sin(bend)])
     return ToolDesign(
         name="mug",
-        description="10 cm ceramic mug held by its handle (replacement tool): rim hooks and "
-        "sweeps, bottom hammers",
+        description="10 cm ceramic mug held by its handle (replacement tool): rim hooks, "
+        "side wall sweeps, bottom hammers",
         role="replacement",
         parts=parts,
         grasp=grasp_pose(loop_centre + loop_radius * outward, approach=-outward, closing=[0, 1, 0]),
         tooltips=tooltips,
-        task_tooltips={"hook": "rim", "sweep": "rim", "hammer": "bottom"},
+        task_tooltips={"hook": "rim", "sweep": "side_wall", "hammer": "bottom"},
         coacd_threshold=0.04,
         coacd_max_pieces=20,
         rgba=(0.28, 0.46, 0.78, 1.0),
