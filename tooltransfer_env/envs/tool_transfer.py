@@ -155,9 +155,9 @@ class ToolTransferEnv(gym.Env):
       the id until the first published release).
     - v0, tools and metrics after the paper (issue 12): the hammer's ``performance`` is the
       paper's binary "pressed any lower" (was depth / 30 mm, now ``info["depth_fraction"]``
-      and the reward's performance term); the built-in tools' task tooltips follow real use
-      (paintbrush bristles, spatula blade tip and mug rim each hook and sweep; scrub-brush
-      back hooks and hammers), which changes every demonstration with those tools.
+      and the reward's performance term); the built-in tools' tooltips follow real use
+      (tools.designs): the spatula hooks with its blade's front (was a corner) and the mug's
+      and scrub-brush's tooltips are renamed; the paintbrush's bristle faces are renamed.
     """
 
     metadata = {"render_modes": list(RENDER_MODES), "render_fps": 50}  # noqa: RUF012
