@@ -156,8 +156,8 @@ class ToolTransferEnv(gym.Env):
     - v0, tools and metrics after the paper (issue 12): the hammer's ``performance`` is the
       paper's binary "pressed any lower" (was depth / 30 mm, now ``info["depth_fraction"]``
       and the reward's performance term); the built-in tools' tooltips follow real use
-      (tools.designs): the spatula hooks with its blade's front (was a corner) and the mug's
-      and scrub-brush's tooltips are renamed; the paintbrush's bristle faces are renamed.
+      (tools.designs): the spatula hooks with its blade's front, mid-width (was a corner);
+      tooltip names of the paintbrush, spatula and scrub-brush say which face works.
     """
 
     metadata = {"render_modes": list(RENDER_MODES), "render_fps": 50}  # noqa: RUF012
