@@ -243,9 +243,9 @@ class ToolTransferEnv(gym.Env):
       the id until the first published release).
     - v0, tools and metrics after the paper (issue 12): the hammer's ``performance`` is the
       paper's binary "pressed any lower" (was depth / 30 mm, now ``info["depth_fraction"]``
-      and the reward's performance term); the built-in tools' task tooltips follow real use
-      (paintbrush bristles, spatula blade tip and mug rim each hook and sweep; scrub-brush
-      back hooks and hammers), which changes every demonstration with those tools.
+      and the reward's performance term); the built-in tools' tooltips follow real use
+      (tools.designs): the spatula hooks with its blade's front, mid-width (was a corner);
+      tooltip names of the paintbrush, spatula and scrub-brush say which face works.
     - v0, argument checks (issue 17): invalid arguments that were once accepted
       (``randomize="no"``, ``frame_skip=10**9`` or ``"10"``, a ``None`` action, a task-tool id
       given another ``tool=``) are rejected, and rendering without a display raises instead
