@@ -1,4 +1,4 @@
-"""The paper's pipeline for one unit of the grid (DESIGN.md §1), run inside a worker.
+"""The paper's pipeline (Sec. 5) for one unit of the grid, run inside a worker.
 
 For a unit (correction task, source tool, replacement tool, seed):
 
@@ -252,6 +252,7 @@ def _run_unit(job: UnitJob) -> Iterator[Event]:
             else:
                 fit = fits[cell.learner]
             common = {
+                "teacher": job.teacher,
                 "tooltip_similar": similar,
                 "fit_s": fit.seconds,
                 "corrections_s": corrections_s,

@@ -115,6 +115,9 @@ def markdown_report(records: list[dict[str, Any]], title: str = "Benchmark repor
     learners = _ordered({r["learner"] for r in records}, [*PAPER_LEARNERS, "rigid-offset"])
     tools = _ordered({r["replacement_tool"] for r in records}, list(PAPER_TOOLS))
     lines = [f"# {title}", "", "Each cell: ours (paper). Performance is normalized to 0..1.", ""]
+    teachers = sorted({str(r["teacher"]) for r in records if r.get("teacher")})
+    if teachers:
+        lines += [f"Corrections by the teacher {', '.join(f'`{t}`' for t in teachers)}.", ""]
     if duplicates:
         lines += [
             f"**{duplicates} duplicate record(s) ignored**: cells.jsonl held {duplicates} "

@@ -76,6 +76,20 @@ def test_user_learner_and_failing_learner(tmp_path, monkeypatch):
     assert [r["status"] for r in bare] == ["ok", "ok"] and bare[0]["diagnostics"] == {}
 
 
+def test_user_teacher_given_as_module_class_runs_and_is_named_in_the_report(tmp_path, monkeypatch):
+    monkeypatch.syspath_prepend(str(TESTS))
+    teacher = "grid_teachers:ExactTeacher"
+    options = ["--protocol", "within", "--tasks", "hammer", "--learners", "rigid-offset"]
+    records = run_grid(tmp_path, *options, "--teacher", teacher)
+    assert [r["status"] for r in records] == ["ok"] and records[0]["teacher"] == teacher
+    assert records[0]["performance"] == 1.0  # exact corrections: the offset is learned exactly
+    (path,) = (tmp_path / "corrections").glob("*.npz")
+    from tooltransfer_env.corrections import CorrectionMatrix
+
+    assert CorrectionMatrix.load(path).teacher["kind"] == "exact-test-teacher"
+    assert f"`{teacher}`" in (tmp_path / "report.md").read_text()
+
+
 def test_user_tool_registered_by_an_imported_module(tmp_path, monkeypatch):
     monkeypatch.syspath_prepend(str(TESTS))
     monkeypatch.setenv("TOOLTRANSFER_CACHE", str(tmp_path / "cache"))

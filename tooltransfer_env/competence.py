@@ -1,7 +1,7 @@
 """Is a teacher competent? Execute a task model through the poses it confirmed.
 
 A teacher is competent when a plan through its confirmed poses achieves the task with the
-replacement tool (DESIGN.md section 2).  The constrained keyframes take the confirmed poses as
+replacement tool.  The constrained keyframes take the confirmed poses as
 they are.  A free-transit keyframe confirmed unchanged holds the new tool as the source tool's
 plan held the old one - possibly turned by up to 180° from the neighbouring work poses, which a
 plan would have to flip the wrist between - so it is re-posed the way a person passing through
