@@ -128,7 +128,7 @@ def test_sigkill_midway_then_rerun_has_every_cell_once(tmp_path):
     ]
     cells = tmp_path / "cells.jsonl"
     process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    deadline = time.time() + 240
+    deadline = time.time() + 900  # a guard against a hang, not a speed limit (busy 2-core CI)
     while time.time() < deadline and (not cells.exists() or cells.stat().st_size == 0):
         time.sleep(0.2)
     os.kill(process.pid, signal.SIGKILL)
