@@ -126,7 +126,12 @@ def test_interrupt_then_sigkill_then_rerun_saves_every_cell_once(tmp_path):
     # SIGKILL of the main process: the workers die with it; the stale lock blocks nothing.
     process, marker = bench(tmp_path, *options)
     wait_for_cells(tmp_path, len(first) + 1, process)
-    assert len(processes_with(marker)) >= 3  # the main process, its two workers (and a tracker)
+    # Kill while a worker is busy (between units the supervisor may have none running).
+    deadline = time.monotonic() + 120
+    while len(processes_with(marker)) < 2 and process.poll() is None:
+        assert time.monotonic() < deadline, "no worker process came up to be orphaned"
+        time.sleep(0.05)
+    assert process.poll() is None, "the run finished before it could be killed"
     process.kill()
     process.wait()
     assert_all_gone(marker)
