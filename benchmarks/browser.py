@@ -20,6 +20,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
+import msgspec
 import numpy as np
 
 CHROMIUM = Path("/usr/bin/chromium")
@@ -40,6 +41,26 @@ PAGE_TIMEOUT = 180_000
 """Milliseconds a page element may take to appear."""
 VIEWPORT = {"width": 800, "height": 500}
 """Page size (software WebGL redraws every pixel: smaller is lighter on the CPU)."""
+
+
+def viser_message(**fields: object) -> bytes:
+    """A raw websocket frame as viser's page sends it (msgpack of the message's fields)."""
+    return msgspec.msgpack.encode(fields)
+
+
+CAMERA_MESSAGE = viser_message(
+    type="ViewerCameraMessage",
+    wxyz=[1.0, 0.0, 0.0, 0.0],
+    position=[1.2, -0.8, 0.8],
+    fov=1.0,
+    near=0.01,
+    far=100.0,
+    image_height=480,
+    image_width=640,
+    look_at=[0.5, 0.0, 0.2],
+    up_direction=[0.0, 0.0, 1.0],
+)
+"""The camera report a page sends on connecting; the server draws nothing before it."""
 _URL = re.compile(r"Correct the keyframes at (http://\S+)")
 _POSE = re.compile(r"pose #(\d+): \[([^\]]*)\]")
 

@@ -21,12 +21,17 @@ import threading
 import time
 from pathlib import Path
 
-import msgspec
 import numpy as np
 import viser
 from websockets.sync.client import connect
 
-from tooltransfer_env.benchmarks.browser import TeachPage, chromium_page, teach_app
+from tooltransfer_env.benchmarks.browser import (
+    CAMERA_MESSAGE,
+    TeachPage,
+    chromium_page,
+    teach_app,
+    viser_message,
+)
 
 KEYFRAMES = 7
 _WATCH = """() => {
@@ -67,24 +72,6 @@ _NUDGES = """async ([labels, moves]) => {
 }"""
 
 
-def _message(**fields: object) -> bytes:
-    return msgspec.msgpack.encode(fields)
-
-
-_CAMERA = _message(
-    type="ViewerCameraMessage",
-    wxyz=[1.0, 0.0, 0.0, 0.0],
-    position=[1.2, -0.8, 0.8],
-    fov=1.0,
-    near=0.01,
-    far=100.0,
-    image_height=480,
-    image_width=640,
-    look_at=[0.5, 0.0, 0.2],
-    up_direction=[0.0, 0.0, 1.0],
-)
-
-
 def gizmo_latencies(page: object, port: int, start: np.ndarray, moves: int) -> list[float]:
     """Milliseconds from each gizmo message sent to the arm's new pose drawn on the page."""
     page.evaluate(_WATCH)
@@ -92,14 +79,14 @@ def gizmo_latencies(page: object, port: int, start: np.ndarray, moves: int) -> l
     uri, protocol = f"ws://127.0.0.1:{port}", f"viser-v{viser.__version__}"
     with connect(uri, subprotocols=[protocol], ping_interval=None, max_queue=None) as ws:
         threading.Thread(target=lambda: sum(1 for _ in ws), daemon=True).start()  # drain
-        ws.send(_CAMERA)
+        ws.send(CAMERA_MESSAGE)
         for i in range(moves):
             offset = 0.002 * (1 + i % 5)
             pose = start + np.array([0.0, offset, 0.0, 0, 0, 0, 0])
             seen = page.evaluate("() => window.__drawn.length")
             sent = time.time() * 1e3
             ws.send(
-                _message(
+                viser_message(
                     type="TransformControlsUpdateMessage",
                     name="/gizmo",
                     position=[float(v) for v in pose[:3]],

@@ -12,7 +12,6 @@ import socket
 import threading
 import time
 
-import msgspec
 import numpy as np
 import pytest
 import viser
@@ -25,7 +24,11 @@ from tooltransfer_env.apps.teach import (
     exposure_warning,
     parse_pose_text,
 )
-from tooltransfer_env.benchmarks.browser import listening_addresses
+from tooltransfer_env.benchmarks.browser import (
+    CAMERA_MESSAGE,
+    listening_addresses,
+    viser_message,
+)
 from tooltransfer_env.corrections import CorrectionMatrix
 from tooltransfer_env.demos import demonstrate, task_model
 from tooltransfer_env.envs.tool_transfer import ToolTransferEnv
@@ -84,7 +87,7 @@ class Session:
         from then on), as the real page does.
         """
         with connect(self.uri, subprotocols=[f"viser-v{viser.__version__}"]) as page:
-            for frame in (CAMERA, *frames):
+            for frame in (CAMERA_MESSAGE, *frames):
                 page.send(frame)
             time.sleep(0.3)  # let the server handle them before the page goes away
 
@@ -103,26 +106,8 @@ def wait_until(condition, timeout=TIMEOUT):
     return True
 
 
-def message(**fields):
-    return msgspec.msgpack.encode(fields)
-
-
-CAMERA = message(
-    type="ViewerCameraMessage",
-    wxyz=[1.0, 0.0, 0.0, 0.0],
-    position=[1.2, -0.8, 0.8],
-    fov=1.0,
-    near=0.01,
-    far=100.0,
-    image_height=480,
-    image_width=640,
-    look_at=[0.5, 0.0, 0.2],
-    up_direction=[0.0, 0.0, 1.0],
-)
-
-
 def gizmo(position, wxyz):
-    return message(
+    return viser_message(
         type="TransformControlsUpdateMessage",
         name="/gizmo",
         position=position,
@@ -132,7 +117,7 @@ def gizmo(position, wxyz):
 
 
 def gui(handle, value, prop="value"):
-    return message(type="GuiUpdateMessage", uuid=handle._impl.uuid, updates={prop: value})
+    return viser_message(type="GuiUpdateMessage", uuid=handle._impl.uuid, updates={prop: value})
 
 
 @pytest.fixture
@@ -224,10 +209,12 @@ def test_malformed_page_messages_are_rejected_without_harm(session):
         "typed NaN": gui(teacher._typed, "nan 0 0.3 1 0 0 0"),
         "typed overflow": gui(teacher._typed, "1e400 0 0.3 1 0 0 0"),
         "typed 10 000 characters": gui(teacher._typed, "0" * 10_000),
-        "unknown element": message(type="GuiUpdateMessage", uuid="nope", updates={"value": 1}),
+        "unknown element": viser_message(
+            type="GuiUpdateMessage", uuid="nope", updates={"value": 1}
+        ),
         "unknown property": gui(teacher._confirm, True, prop="no_such_property"),
         "not msgpack": b"\xc1\xff garbage",
-        "unknown message type": message(type="FormatDiskMessage", disk="/"),
+        "unknown message type": viser_message(type="FormatDiskMessage", disk="/"),
         "text frame": "TransformControlsUpdateMessage",
     }
     assert len(malformed) == 20
