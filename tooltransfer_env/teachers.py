@@ -436,13 +436,8 @@ class MinimalEffortTeacher(GeometricTeacher):
 
     def begin(self, session: TeachingSession) -> None:
         """Read the true geometry, the task's tolerances, and bind the transit safety check."""
-        task = session.task
-        self.prepare(
-            true_transform(task, session.source_tool, session.replacement_tool),
-            session.env.scene.tool.tooltip_in_tcp(task),
-            session.rng,
-            session.env.task.teaching,
-        )
+        super().begin(session)
+        self.tolerance = session.env.task.teaching
         self._env = session.env
         if self._safety is None or self._safety.model is not session.env.model:
             self._safety = TransitSafety(session.env)
