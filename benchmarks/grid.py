@@ -15,11 +15,13 @@ Examples::
     tooltransfer-bench                                  # the full paper grid, seed 0
     tooltransfer-bench --protocol within --learners best-fit,rigid-offset --seeds 0,1,2
     tooltransfer-bench --learners no-tf,my_package.learners:MyLearner --out results/mine
+    tooltransfer-bench --protocol within --tasks hook --videos 2   # mp4s in OUT/videos/
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import os
 import re
 import sys
@@ -35,7 +37,7 @@ from tqdm import tqdm
 from tooltransfer_env import tasks, tools
 from tooltransfer_env.baselines import load_learner
 from tooltransfer_env.benchmarks.backends import BACKENDS, DEFAULT_TIMEOUT, run_units
-from tooltransfer_env.benchmarks.cells import PROTOCOLS, make_units
+from tooltransfer_env.benchmarks.cells import PROTOCOLS, Unit, make_units
 from tooltransfer_env.benchmarks.pipeline import UnitJob, import_modules
 from tooltransfer_env.benchmarks.report import markdown_report, unique_cells, write_report
 from tooltransfer_env.benchmarks.storage import ResultsDir, exclusive
@@ -48,6 +50,8 @@ DEFAULT_LEARNERS = ("no-tf", "linear", "rotation", "best-fit", "rigid-offset", "
 
 FILE_NAME_SAFE = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]*")
 """Task and tool names become parts of file names (the saved correction matrices)."""
+FILE_NAME_UNSAFE = re.compile(r"[^A-Za-z0-9._-]")
+"""Characters replaced in a learner's name (e.g. ``module:Class``) to name its video folder."""
 
 
 def _names(text: str) -> tuple[str, ...]:
@@ -72,6 +76,31 @@ def _timeout(text: str) -> float:
     if not seconds > 0 or seconds == float("inf"):
         raise argparse.ArgumentTypeError(f"must be a number of seconds > 0; got {text!r}")
     return seconds
+
+
+def _count(text: str) -> int:
+    try:
+        count = int(text)
+    except ValueError:
+        count = -1
+    if count < 0:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 0; got {text!r}")
+    return count
+
+
+def video_paths(units: list[Unit], count: int, directory: Path) -> dict[str, Path]:
+    """Cell key → mp4 path for the first ``count`` cells of each learner, in the grid's order."""
+    chosen: dict[str, Path] = {}
+    taken: dict[str, int] = {}
+    for cell in (cell for unit in units for cell in unit.cells()):
+        if taken.get(cell.learner, 0) < count:
+            taken[cell.learner] = taken.get(cell.learner, 0) + 1
+            learner = FILE_NAME_UNSAFE.sub("_", cell.learner)
+            name = "_".join(
+                (cell.demo_task, cell.source_tool, cell.correction_task, cell.replacement_tool)
+            )
+            chosen[cell.key] = directory / learner / f"{name}_seed{cell.seed}.mp4"
+    return chosen
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
@@ -138,6 +167,14 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         f"that and the grid goes on (default: {DEFAULT_TIMEOUT:g})",
     )
     parser.add_argument(
+        "--videos",
+        type=_count,
+        default=0,
+        metavar="N",
+        help="record the executions of the first N cells of each learner as mp4 in "
+        "OUT/videos/<learner>/ (needs the video extra; default 0)",
+    )
+    parser.add_argument(
         "--out",
         type=Path,
         default=Path("results/grid"),
@@ -181,6 +218,8 @@ def configuration(args: argparse.Namespace) -> dict[str, Any]:
         raise ValueError(f"--seeds lists a seed more than once; got {','.join(args.seeds)}")
     if args.workers < 1:
         raise ValueError(f"--workers must be >= 1; got {args.workers}")
+    if args.videos and importlib.util.find_spec("moviepy") is None:
+        raise ValueError("--videos needs moviepy: pip install 'tooltransfer_env[video]'")
     return {
         "protocol": args.protocol,
         "learners": list(args.learners),
@@ -228,6 +267,7 @@ def _run(args: argparse.Namespace, config: dict[str, Any]) -> Path:
         tuple(config["seeds"]),
     )
     finished = results.finished_keys()
+    videos = video_paths(units, args.videos, results.path / "videos")
     jobs = [
         UnitJob(
             unit,
@@ -236,6 +276,7 @@ def _run(args: argparse.Namespace, config: dict[str, Any]) -> Path:
             results.corrections_path(unit.name),
             frozenset(finished),
             tuple(args.imports),
+            {cell.key: videos[cell.key] for cell in unit.cells() if cell.key in videos},
         )
         for unit in units
         if any(cell.key not in finished for cell in unit.cells())

@@ -10,7 +10,8 @@ For a unit (correction task, source tool, replacement tool, seed):
    each learner's transform to the plan, execute it with the replacement tool, and score it
    from the simulated world.
 
-Each (demo task, learner) gives one record, yielded as soon as it is made.  A learner that
+Each (demo task, learner) gives one record, yielded as soon as it is made; the executions of
+the cells in ``UnitJob.videos`` are also recorded as mp4.  A learner that
 raises in ``fit`` or ``apply``, whose ``fit`` returns something that is not a transform (e.g.
 ``None``), or whose ``apply`` returns poses of the wrong shape or with NaN, gives a failed
 record saying so; the unit goes on.  Only the learner named ``ground-truth`` is the upper
@@ -25,8 +26,8 @@ import importlib
 import json
 import time
 import traceback
-from collections.abc import Iterable, Iterator, Sequence
-from dataclasses import dataclass
+from collections.abc import Iterable, Iterator, Mapping, Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -44,10 +45,13 @@ from tooltransfer_env.learners import to_jsonable
 from tooltransfer_env.oracle import CorrectionOracle
 from tooltransfer_env.plan import Plan
 from tooltransfer_env.tools.ground_truth import tooltip_similar, true_transform
+from tooltransfer_env.video import FrameRecorder
 
 GROUND_TRUTH = "ground-truth"
 """The one learner name that gets the demo task's true transform (the upper bound)."""
 _MIN_QUAT_NORM = 1e-6
+VIDEO_SIZE = (240, 320)
+"""Height and width (pixels) of the grid's execution videos."""
 
 
 @dataclass(frozen=True)
@@ -62,6 +66,8 @@ class UnitJob:
     """Keys of cells already finished (not executed again)."""
     imports: tuple[str, ...] = ()
     """Modules imported before the unit runs (e.g. ones that register user tools)."""
+    videos: Mapping[str, Path] = field(default_factory=dict)
+    """Cell key → mp4 path, for the cells whose execution is recorded (``--videos``)."""
 
 
 def import_modules(names: Sequence[str]) -> None:
@@ -268,11 +274,17 @@ def _run_unit(job: UnitJob) -> Iterator[Event]:
             if applied is None:
                 yield _record(cell, status="failed", error=error, **common)
                 continue
+            video = job.videos.get(cell.key)
+            model = env.unwrapped.model
+            recorder = None if video is None else FrameRecorder(model, size=VIDEO_SIZE)
             result = execute_plan(
                 env,
                 Plan(plan.times, applied, plan.keyframe_times, plan.constraints),
                 seed=unit.seed,
+                on_step=None if recorder is None else recorder.capture,
             )
+            if recorder is not None:
+                common["video"] = str(recorder.save(video))
             mm, deg = transform_error(applied, plan, true_offset)
             yield _record(
                 cell,

@@ -207,3 +207,21 @@ def test_unwritable_and_foreign_results_directories(tmp_path):
     with pytest.raises(ValueError, match="different configuration"):
         grid.run(grid.parse_args(["--out", str(tmp_path / "old"), *SMALL]))
     assert not (tmp_path / "old" / "cells.jsonl").exists()
+
+
+def test_videos_record_the_first_cells_of_each_learner(tmp_path, monkeypatch):
+    import imageio.v3 as iio
+
+    monkeypatch.syspath_prepend(str(TESTS))
+    learners = "no-tf,grid_learners:LastCorrection"
+    records = run_grid(tmp_path, "--protocol", "within", "--learners", learners, "--videos", "1")
+    videos = sorted((tmp_path / "videos").rglob("*.mp4"))
+    # One per learner (a module:Class name becomes a safe folder name), named by its cell.
+    assert [path.parent.name for path in videos] == ["no-tf", "grid_learners_LastCorrection"]
+    recorded = [r for r in records if "video" in r]
+    assert sorted(Path(r["video"]) for r in recorded) == videos
+    for record in recorded:
+        frames = iio.imread(record["video"])
+        assert frames.shape[1:] == (240, 320, 3) and frames.std() > 0
+        assert frames.shape[0] > 25  # 25 frames per simulated second; executions last longer
+    assert all("video" not in r for r in records if r not in recorded)

@@ -23,10 +23,12 @@ Example::
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
 import gymnasium as gym
+import mujoco
 import numpy as np
 from gymnasium.utils import seeding
 
@@ -137,22 +139,32 @@ def plan_targets(plan: Plan, dt: float, start: Array, settle: float = SETTLE_TIM
 
 
 def execute_plan(
-    env: gym.Env, plan: Plan, seed: int | None = None, settle: float = SETTLE_TIME
+    env: gym.Env,
+    plan: Plan,
+    seed: int | None = None,
+    settle: float = SETTLE_TIME,
+    on_step: Callable[[mujoco.MjData], None] | None = None,
 ) -> dict[str, Any]:
     """Reset ``env`` (an ``ee_pose`` env) with ``seed``, follow ``plan``, return the score.
 
     Returns the final ``score``, ``performance``, ``success`` and task extras, plus ``steps``
-    taken and ``truncated`` (whether the episode limit cut the plan short).
+    taken and ``truncated`` (whether the episode limit cut the plan short).  ``on_step(data)``
+    runs after the reset and after every step (e.g. a video's
+    :meth:`~tooltransfer_env.video.FrameRecorder.capture`).
     """
     base = env.unwrapped
     if not isinstance(base, ToolTransferEnv) or base.control_mode != "ee_pose":
         raise ValueError("execute_plan needs a ToolTransferEnv with control_mode='ee_pose'")
     _, info = env.reset(seed=seed)
+    if on_step is not None:
+        on_step(base.data)
     targets = plan_targets(plan, base.dt, base.tcp_pose(), settle)
     steps, truncated = 0, False
     for target in targets:
         _, _, terminated, truncated, info = env.step(target)
         steps += 1
+        if on_step is not None:
+            on_step(base.data)
         if terminated or truncated:
             break
     result = {k: v for k, v in info.items() if not k.startswith("reward_")}
