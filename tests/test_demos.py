@@ -9,24 +9,19 @@ import pytest
 from tooltransfer_env import geometry as geo
 from tooltransfer_env import scene as scenes
 from tooltransfer_env import tasks, tools
+from tooltransfer_env.benchmarks import premise
 from tooltransfer_env.demos import demonstrate, execute_plan, plan_targets, task_model
 from tooltransfer_env.envs import ToolTransferEnv
 from tooltransfer_env.robot.kinematics import pose_by_id
 from tooltransfer_env.robot.tracking import TrackingIK
 
 TOOLS = tools.SOURCE_TOOLS + tools.REPLACEMENT_TOOLS
-SEEDS = range(5)
 PAPER_KEYFRAMES = {"sweep": range(7, 13), "hook": range(10, 12), "hammer": range(7, 8)}
 
 
 @functools.cache
 def plan_of(task, tool, seed):
     return task_model(demonstrate(task, tool, seed)).plan()
-
-
-@functools.cache
-def env_of(task, tool):
-    return ToolTransferEnv(task, tool, control_mode="ee_pose")
 
 
 @pytest.mark.parametrize("tool", TOOLS)
@@ -100,41 +95,22 @@ def test_execute_plan_needs_an_ee_pose_env():
 
 @pytest.mark.slow
 def test_each_tools_own_demonstration_repeats_the_task():
-    """Paper Sec. 5.1: demonstrations were re-recorded until the DMP repeated the task."""
-    table = {}
-    for task in tasks.names():
-        for tool in TOOLS:
-            scores = [
-                execute_plan(env_of(task, tool), plan_of(task, tool, seed), seed)["performance"]
-                for seed in SEEDS
-            ]
-            table[task, tool] = np.mean(scores)
-    print("\nown-tool DMP plan, mean normalized performance over seeds 0-4")
-    print(f"{'':8s}" + "".join(f"{tool:>13s}" for tool in TOOLS))
-    for task in tasks.names():
-        print(f"{task:8s}" + "".join(f"{table[task, tool]:13.2f}" for tool in TOOLS))
-    assert min(table.values()) >= 0.9, table
+    """Paper Sec. 5.1: demonstrations were re-recorded until the DMP repeated the task.
+
+    One seed per (task, tool), the seeds 0-4 in turn; ``benchmarks/premise.py`` gives every seed.
+    """
+    cells = premise.own_tool_cells()
+    scores = {cell: premise.performance(*cell, k % 5) for k, cell in enumerate(cells)}
+    assert min(scores.values()) >= 0.9, scores
 
 
 @pytest.mark.slow
 def test_source_plans_executed_unchanged_with_a_replacement_tool_mostly_fail():
-    """Paper Fig. 7/8: untransformed trajectories averaged 0.12-0.13."""
-    table = {}
-    for task in tasks.names():
-        for source in tools.SOURCE_TOOLS:
-            for replacement in tools.REPLACEMENT_TOOLS:
-                env = env_of(task, replacement)
-                scores = [
-                    execute_plan(env, plan_of(task, source, s), s)["performance"] for s in SEEDS
-                ]
-                table[task, source, replacement] = np.mean(scores)
-    print("\nsource plan executed unchanged with the replacement tool (mean over seeds 0-4)")
-    print(f"{'':8s}{'':12s}" + "".join(f"{r:>13s}" for r in tools.REPLACEMENT_TOOLS))
-    for task in tasks.names():
-        for source in tools.SOURCE_TOOLS:
-            row = "".join(f"{table[task, source, r]:13.2f}" for r in tools.REPLACEMENT_TOOLS)
-            print(f"{task:8s}{source:12s}{row}")
-    values = np.array(list(table.values()))
-    print(f"mean {values.mean():.3f}")
+    """Paper Fig. 7/8: untransformed trajectories averaged 0.12-0.13.
+
+    One seed per cell, the seeds 0-4 in turn; ``benchmarks/premise.py`` gives every seed.
+    """
+    cells = premise.untransformed_cells()
+    values = np.array([premise.performance(*cell, k % 5) for k, cell in enumerate(cells)])
     assert values.mean() < 0.3
     assert np.mean(values >= 0.85) < 0.25

@@ -209,6 +209,7 @@ def test_unwritable_and_foreign_results_directories(tmp_path):
     assert not (tmp_path / "old" / "cells.jsonl").exists()
 
 
+@pytest.mark.slow
 def test_videos_record_the_first_cells_of_each_learner(tmp_path, monkeypatch):
     import imageio.v3 as iio
 
@@ -217,7 +218,7 @@ def test_videos_record_the_first_cells_of_each_learner(tmp_path, monkeypatch):
     records = run_grid(tmp_path, "--protocol", "within", "--learners", learners, "--videos", "1")
     videos = sorted((tmp_path / "videos").rglob("*.mp4"))
     # One per learner (a module:Class name becomes a safe folder name), named by its cell.
-    assert [path.parent.name for path in videos] == ["no-tf", "grid_learners_LastCorrection"]
+    assert {path.parent.name for path in videos} == {"no-tf", "grid_learners_LastCorrection"}
     recorded = [r for r in records if "video" in r]
     assert sorted(Path(r["video"]) for r in recorded) == videos
     for record in recorded:

@@ -22,6 +22,8 @@ class FrameRecorder:
 
     Call :meth:`capture` as often as you like (e.g. every control step); it renders only when
     ``data.time`` has passed the next frame time, so the video plays in real time.
+    ``fast_render`` (default) turns shadows and reflections off, as the env's option of that
+    name does: with software OpenGL (headless EGL, no GPU) a shadowed frame costs ~10× more.
     """
 
     def __init__(
@@ -30,10 +32,14 @@ class FrameRecorder:
         camera: str = "workspace",
         size: tuple[int, int] = (480, 640),
         fps: int = DEFAULT_FPS,
+        fast_render: bool = True,
     ) -> None:
         if fps < 1:
             raise ValueError(f"fps must be >= 1; got {fps}")
         self._renderer = mujoco.Renderer(model, *size)
+        if fast_render:
+            self._renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0
+            self._renderer.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = 0
         self.camera = camera
         self.fps = fps
         self.frames: list[np.ndarray] = []
