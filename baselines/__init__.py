@@ -9,6 +9,8 @@ Built-in learners, by the names the benchmark uses (:data:`BUILTIN_LEARNERS`):
 ``best-fit``              :class:`TransferByCorrection` choosing by Eq. 26 (Sec. 4.4)
 ``rigid-offset``          :class:`RigidOffset`: robust EE-frame offset ``C_b ≈ C_a ∘ X``
 ``mean-correction``       :class:`MeanCorrection`: Eq. 4 with the average correction
+``tool-aware``            :class:`ToolAwareTransfer`: moves the target task's working
+                          region between the tools (takes a ``TransferContext``)
 ``ground-truth``          :class:`GroundTruthTransform`: the true offset - an upper bound,
                           not learned
 ========================  ==============================================================
@@ -27,6 +29,7 @@ from .ground_truth import GroundTruthTransform
 from .mean_correction import MeanCorrection
 from .no_transform import NoTransform
 from .rigid_offset import RigidOffset
+from .tool_aware import ToolAwareTransfer
 from .transfer_by_correction import TransferByCorrection
 
 __all__ = [
@@ -35,6 +38,7 @@ __all__ = [
     "MeanCorrection",
     "NoTransform",
     "RigidOffset",
+    "ToolAwareTransfer",
     "TransferByCorrection",
     "load_learner",
 ]
@@ -55,6 +59,7 @@ BUILTIN_LEARNERS: dict[str, Callable[[], Learner]] = {
     "best-fit": _transfer_by_correction("best-fit"),
     "rigid-offset": RigidOffset,
     "mean-correction": MeanCorrection,
+    "tool-aware": ToolAwareTransfer,
     "ground-truth": GroundTruthTransform,
 }
 """Learner name → factory with no arguments (seed 0 for the paper's RANSAC learners)."""

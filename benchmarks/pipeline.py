@@ -6,9 +6,11 @@ For a unit (correction task, source tool, replacement tool, seed):
 2. execute that plan with the replacement tool under the correction oracle → one correction
    matrix (saved; a rerun loads it, so every learner and every rerun sees the same matrix);
 3. fit every learner on that matrix;
-4. for each demo task of the protocol: demonstrate it with the source tool, plan it, apply
-   each learner's transform to the plan, execute it with the replacement tool, and score it
-   from the simulated world.
+4. for each demo task of the protocol: demonstrate it with the source tool, plan it, fit the
+   learners that take a :class:`~tooltransfer_env.learners.TransferContext` (it names the demo
+   task, so they are fitted once per demo task; :mod:`.context` fills it), apply each
+   learner's transform to the plan, execute it with the replacement tool, and score it from
+   the simulated world.
 
 Each (demo task, learner) gives one record, yielded as soon as it is made.  A learner that
 raises in ``fit`` or ``apply``, whose ``fit`` returns something that is not a transform (e.g.
@@ -34,13 +36,15 @@ import numpy as np
 from threadpoolctl import threadpool_limits
 
 from tooltransfer_env import geometry as geo
+from tooltransfer_env import tools
 from tooltransfer_env.baselines import GroundTruthTransform, load_learner
 from tooltransfer_env.benchmarks.cells import Cell, Unit
+from tooltransfer_env.benchmarks.context import transfer_context
 from tooltransfer_env.correction_structure import structure_columns
 from tooltransfer_env.corrections import CorrectionMatrix
 from tooltransfer_env.demos import demonstrate, execute_plan, task_model
 from tooltransfer_env.envs.tool_transfer import ToolTransferEnv
-from tooltransfer_env.learners import to_jsonable
+from tooltransfer_env.learners import TransferContext, takes_context, to_jsonable
 from tooltransfer_env.oracle import CorrectionOracle
 from tooltransfer_env.plan import Plan
 from tooltransfer_env.tools.ground_truth import tooltip_similar, true_transform
@@ -195,13 +199,41 @@ def _poses_problem(applied: Any, poses: np.ndarray, learner: str) -> str | None:
     return None
 
 
-def _fit(name: str, matrix: CorrectionMatrix) -> _Fit:
+def _fit(name: str, matrix: CorrectionMatrix, context: TransferContext | None = None) -> _Fit:
+    """Fit learner ``name`` on the matrix (and the context, if it takes one)."""
     start = time.perf_counter()
     try:
-        transform = load_learner(name).fit(matrix)
+        learner = load_learner(name)
+        transform = learner.fit(matrix, context) if context is not None else learner.fit(matrix)
     except Exception:  # a user's learner may raise anything; the grid goes on
         return _Fit(None, time.perf_counter() - start, traceback.format_exc(limit=3))
     return _Fit(transform, time.perf_counter() - start, _transform_problem(transform, name))
+
+
+def _fits_with_context(
+    job: UnitJob, cells: Sequence[Cell], matrix: CorrectionMatrix, demo_task: str, plan: Plan
+) -> Iterator[Guard | tuple[str, _Fit]]:
+    """Fit each context-taking learner of ``cells`` for ``demo_task`` (guards around each)."""
+    names = [name for name in dict.fromkeys(c.learner for c in cells) if name != GROUND_TRUTH]
+    names = [name for name in names if takes_context(load_learner(name))]
+    if not names:
+        return
+    unit = job.unit
+    context = transfer_context(
+        tools.get(unit.source_tool),
+        tools.get(unit.replacement_tool),
+        unit.correction_task,
+        demo_task,
+        plan,
+        unit.seed,
+        job.randomize,
+    )
+    for name in names:
+        keys = tuple(c.key for c in cells if c.learner == name and c.demo_task == demo_task)
+        yield Guard(keys, f"fit() of learner {name!r} for demo task {demo_task!r}")
+        fit = _fit(name, matrix, context)
+        yield RETURNED
+        yield name, fit
 
 
 def _apply(transform: Any, poses: np.ndarray, learner: str) -> tuple[np.ndarray | None, str | None]:
@@ -234,7 +266,7 @@ def _run_unit(job: UnitJob) -> Iterator[Event]:
     structure = structure_columns(matrix)
     fits: dict[str, _Fit] = {}
     for name in dict.fromkeys(c.learner for c in cells):
-        if name != GROUND_TRUTH:
+        if name != GROUND_TRUTH and not takes_context(load_learner(name)):
             keys = tuple(c.key for c in cells if c.learner == name)
             yield Guard(keys, f"fit() of learner {name!r}")
             fits[name] = _fit(name, matrix)
@@ -246,11 +278,17 @@ def _run_unit(job: UnitJob) -> Iterator[Event]:
         similar = tooltip_similar(
             unit.source_tool, unit.replacement_tool, unit.correction_task, demo_task
         )
+        task_fits = dict(fits)
+        for event in _fits_with_context(job, cells, matrix, demo_task, plan):
+            if isinstance(event, Guard):
+                yield event
+            else:
+                task_fits[event[0]] = event[1]
         for cell in (c for c in cells if c.demo_task == demo_task):
             if cell.learner == GROUND_TRUTH:  # the upper bound: the demo task's true offset
                 fit = _Fit(GroundTruthTransform(true_offset, "demo task").fit(matrix), 0.0, None)
             else:
-                fit = fits[cell.learner]
+                fit = task_fits[cell.learner]
             common = {
                 "teacher": job.teacher,
                 "tooltip_similar": similar,

@@ -82,3 +82,34 @@ class Slow:
 
         time.sleep(3)
         return RigidOffsetTransform(RigidOffsetTransform.offsets(corrections)[-1])
+
+
+class ContextBroken:
+    """A context-taking learner whose fit raises."""
+
+    def fit(self, corrections, context):
+        raise RuntimeError(f"context learner broken on purpose ({context.target_task})")
+
+
+class ContextNaN:
+    """A context-taking learner whose transform's apply gives NaN poses."""
+
+    def fit(self, corrections, context):
+        return NaNPoses().fit(corrections)
+
+
+class ContextNotATransform:
+    """A context-taking learner whose fit returns a string."""
+
+    def fit(self, corrections, context):
+        return context.target_task
+
+
+class ContextTargetTask:
+    """A context-taking learner that records which target task it was fitted for."""
+
+    def fit(self, corrections, context):
+        transform = LastCorrection().fit(corrections)
+        transform.diagnostics["target_task"] = context.target_task
+        transform.diagnostics["contacts"] = len(context.contacts.points)
+        return transform

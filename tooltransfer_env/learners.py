@@ -37,13 +37,23 @@ True
 
 The benchmark accepts any such class by ``module:Class``
 (:func:`tooltransfer_env.baselines.load_learner`).
+
+**Learners that see the tools.**  A learner whose ``fit`` takes a second parameter,
+``fit(corrections, context)``, is given a :class:`TransferContext`: what the robot could
+observe of the two tools and of the target task (meshes and point clouds with normals in the
+gripper frame, masses, the task names, the source tool's demonstration of the target task and
+where it touched the task's objects).  :func:`takes_context` tells the two forms apart by
+``fit``'s signature; the benchmark then fits such a learner once per target task.  The
+context holds no tool name, tooltip frame or true transform.
 """
 
 from __future__ import annotations
 
 import abc
+import inspect
 import json
 from collections.abc import Mapping
+from dataclasses import dataclass
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
@@ -200,3 +210,130 @@ class Learner(Protocol):
     def fit(self, corrections: CorrectionMatrix) -> ToolTransform:
         """Fit a transform to the corrections."""
         ...
+
+
+def _frozen(array: ArrayLike, columns: int, what: str, dtype: type = np.float64) -> Array:
+    """A read-only ``(N, columns)`` copy of ``array``; raises if it has another shape or NaN."""
+    result = np.array(array, dtype=dtype)
+    if result.ndim != 2 or result.shape[1] != columns or not np.all(np.isfinite(result)):
+        raise ValueError(f"{what} must be a finite (N, {columns}) array; got shape {result.shape}")
+    result.setflags(write=False)
+    return result
+
+
+@dataclass(frozen=True, eq=False)
+class ToolObservation:
+    """What a robot can see and weigh of a tool it holds; all in its gripper (TCP) frame (m).
+
+    Attributes:
+        vertices: ``(V, 3)`` vertices of the tool's surface mesh.
+        faces: ``(F, 3)`` vertex indices of its triangles.
+        points: ``(N, 3)`` points sampled on the surface (seeded, area-uniform).
+        normals: ``(N, 3)`` outward unit normals at ``points``.
+        mass: kg.
+    """
+
+    vertices: Array
+    faces: Array
+    points: Array
+    normals: Array
+    mass: float
+
+    def __post_init__(self) -> None:
+        set_field = object.__setattr__  # frozen: normalize once, here
+        set_field(self, "vertices", _frozen(self.vertices, 3, "vertices"))
+        set_field(self, "faces", _frozen(self.faces, 3, "faces", np.int64))
+        set_field(self, "points", _frozen(self.points, 3, "points"))
+        set_field(self, "normals", _frozen(self.normals, 3, "normals"))
+        if len(self.points) != len(self.normals):
+            raise ValueError("points and normals must have the same length")
+        set_field(self, "mass", float(self.mass))
+
+
+@dataclass(frozen=True, eq=False)
+class TaskDemonstration:
+    """The source tool's demonstration of the target task, as planned (world frame).
+
+    Attributes:
+        times: ``(T,)`` s.
+        poses: ``(T, 7)`` planned EE poses.
+        keyframe_times: ``(K,)`` s.
+        constraints: ``K`` labels (``"position"``, ``"orientation"``, ``"free"``).
+    """
+
+    times: Array
+    poses: Array
+    keyframe_times: Array
+    constraints: tuple[str, ...]
+
+    def __post_init__(self) -> None:
+        set_field = object.__setattr__
+        set_field(self, "times", _frozen(np.reshape(self.times, (-1, 1)), 1, "times")[:, 0])
+        set_field(self, "poses", _frozen(self.poses, geo.POSE_SIZE, "poses"))
+        keyframes = np.reshape(self.keyframe_times, (-1, 1))
+        set_field(self, "keyframe_times", _frozen(keyframes, 1, "keyframe times")[:, 0])
+        set_field(self, "constraints", tuple(self.constraints))
+
+
+@dataclass(frozen=True, eq=False)
+class Contacts:
+    """Where the source tool touched the task's objects while its demonstration was replayed.
+
+    What touch sensing would report, from the simulation's contacts, in the source tool's
+    gripper (TCP) frame.
+
+    Attributes:
+        points: ``(M, 3)`` contact points (m).
+        normals: ``(M, 3)`` unit normals pointing from the tool into the object (the direction
+            the tool acts in).
+        times: ``(M,)`` s since the replay started.
+    """
+
+    points: Array
+    normals: Array
+    times: Array
+
+    def __post_init__(self) -> None:
+        set_field = object.__setattr__
+        set_field(self, "points", _frozen(np.reshape(self.points, (-1, 3)), 3, "points"))
+        set_field(self, "normals", _frozen(np.reshape(self.normals, (-1, 3)), 3, "normals"))
+        set_field(self, "times", _frozen(np.reshape(self.times, (-1, 1)), 1, "times")[:, 0])
+        if not len(self.points) == len(self.normals) == len(self.times):
+            raise ValueError("contact points, normals and times must have the same length")
+
+
+@dataclass(frozen=True, eq=False)
+class TransferContext:
+    """What a learner may know besides the corrections: the tools as observed, and the task.
+
+    No tool names (a learner could look them up), no tooltip frames, no true transforms.
+
+    Attributes:
+        source: the tool the tasks were demonstrated with.
+        replacement: the tool the corrections were given with.
+        correction_task: the task the corrections come from.
+        target_task: the task the transform is for.
+        demonstration: the source tool's demonstration of the target task.
+        contacts: where that demonstration touched the target task's objects.
+    """
+
+    source: ToolObservation
+    replacement: ToolObservation
+    correction_task: str
+    target_task: str
+    demonstration: TaskDemonstration
+    contacts: Contacts
+
+
+def takes_context(learner: object) -> bool:
+    """Whether ``learner.fit`` takes a context: ``fit(corrections, context)``.
+
+    True when ``fit`` accepts a second positional argument (or one named ``context``).
+    """
+    try:
+        parameters = inspect.signature(learner.fit).parameters.values()
+    except (AttributeError, TypeError, ValueError):
+        return False
+    positional = (inspect.Parameter.POSITIONAL_ONLY, inspect.Parameter.POSITIONAL_OR_KEYWORD)
+    named = [p for p in parameters if p.kind in positional]
+    return len(named) >= 2 or any(p.name == "context" for p in parameters)
