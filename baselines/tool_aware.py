@@ -39,8 +39,8 @@ from tooltransfer_env import geometry as geo
 from tooltransfer_env.corrections import CorrectionMatrix
 from tooltransfer_env.learners import (
     RigidOffsetTransform,
-    ToolTransform,
     ToolObservation,
+    ToolTransform,
     TransferContext,
     check_corrections,
 )
