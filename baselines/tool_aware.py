@@ -7,17 +7,17 @@ tools relate their working surfaces differently.  This learner also looks at the
 
 1. **Where the source tool works.**  The contacts of the source tool's demonstration of the
    target task give a working point ``c`` (their centroid) and a working direction ``n``
-   (their mean normal, tool → object), in the source gripper frame; its working frame W has
-   origin ``c``, +z ``n`` and +x the tangent pointing away from the hand.
+   (their mean normal, tool → object), in the source gripper frame.
 2. **Where the replacement tool could work.**  Every point ``q`` of the replacement's point
-   cloud, with outward normal ``m``, is a candidate frame F(q) built the same way, if the
-   space in front of it is free of the tool itself (no cloud point in a cylinder of
-   :data:`FRONT_RADIUS` along ``m`` up to :data:`FRONT_DEPTH`): a surface can only act on an
-   object that it can reach.
-3. **Which one.**  Each candidate gives a transform ``X(q) = W ∘ F(q)⁻¹`` that puts ``q`` at
-   ``c`` with its normal along ``n``.  The learner takes the candidate closest to X_c (angle
-   in units of :data:`ANGLE_SCALE` plus distance in units of :data:`DISTANCE_SCALE`): the
-   corrections seed the alignment, the shape decides the working surface.
+   cloud, with outward normal ``m``, is a candidate if the space in front of it is free of
+   the tool itself (no cloud point in a cylinder of :data:`FRONT_RADIUS` along ``m`` up to
+   :data:`FRONT_DEPTH`): a surface can only act on an object that it can reach.
+3. **Which one.**  Each candidate gives a transform X(q): X_c's rotation, tilted by the
+   smallest rotation that turns ``m`` (as X_c holds it) onto ``n``, and the translation that
+   puts ``q`` at ``c``.  The learner takes the candidate closest to X_c (tilt angle in units
+   of :data:`ANGLE_SCALE` plus distance in units of :data:`DISTANCE_SCALE`): the corrections
+   seed the alignment and decide the twist about ``n`` and the place along the surface; the
+   shape and the contacts decide the working surface and the depth along ``n``.
 
 Assumptions: the demonstration touches the task's objects with one working surface (a
 contact-free demonstration, or one that touches with several parts, gives a poor W; with no
@@ -27,7 +27,8 @@ that does the target task.  Failure modes: when X_c turns the replacement tool f
 target task's working pose (tools that relate their surfaces very differently), the nearest
 free surface can be the wrong one - a mug's outside wall instead of its bottom; a concave
 working surface (inside a hook) is not free in front and is never chosen; rotation about
-``n`` comes only from the tangent "away from the hand", which is weak for round tools.
+``n`` and the place along a flat face are the corrections' (a biased X_c stays biased
+there).
 Never reads tooltip metadata or true transforms: only the corrections and the context.
 """
 
@@ -62,21 +63,20 @@ _TANGENT_MIN = 1e-6
 _FREE_CACHE_SIZE = 8
 
 
-def working_frames(points: np.ndarray, normals: np.ndarray) -> np.ndarray:
-    """``(N, 7)`` frames at ``points``: +z the normal, +x the tangent pointing away from the hand.
+def tilts(directions: np.ndarray, target: np.ndarray) -> np.ndarray:
+    """``(N, 4)`` smallest rotations taking each unit direction onto the unit ``target``.
 
-    The hand is the gripper frame's origin; where a point lies on its own normal line through
-    the hand, the tangent falls back to the gripper's +z (the approach direction).
+    Opposite directions turn by 180° about an axis perpendicular to both.
     """
-    z = normals / np.linalg.norm(normals, axis=1, keepdims=True)
-    x = points - np.sum(points * z, axis=1, keepdims=True) * z
-    flat = np.linalg.norm(x, axis=1) < _TANGENT_MIN
-    approach = np.array([0.0, 0.0, 1.0])
-    x[flat] = approach - np.outer(z[flat] @ approach, np.ones(3)) * z[flat]
-    x /= np.linalg.norm(x, axis=1, keepdims=True)
-    rotation = np.stack([x, np.cross(z, x), z], axis=2)
-    quats = np.array([geo.quat_from_matrix(matrix) for matrix in rotation])
-    return np.concatenate([points, quats], axis=1)
+    dot = directions @ target
+    axis = np.cross(directions, target)
+    quats = np.concatenate([1.0 + dot[:, None], axis], axis=1)
+    opposite = 1.0 + dot < _TANGENT_MIN
+    if opposite.any():
+        helper = np.eye(3)[int(np.argmin(np.abs(target)))]
+        perpendicular = np.cross(target, helper)
+        quats[opposite] = np.concatenate([[0.0], perpendicular / np.linalg.norm(perpendicular)])
+    return quats / np.linalg.norm(quats, axis=1, keepdims=True)
 
 
 def free_in_front(points: np.ndarray, normals: np.ndarray, chunk: int = 256) -> np.ndarray:
@@ -132,16 +132,18 @@ class ToolAwareTransfer:
             return RigidOffsetTransform(
                 seed, {**base, "model": "seed", "reason": "contact normals cancel out"}
             )
-        work = working_frames(contacts.points.mean(axis=0)[None], direction[None])[0]
+        point = contacts.points.mean(axis=0)
+        direction /= np.linalg.norm(direction)
         cloud = context.replacement
         free = _free_candidates(cloud)
         if free.size == 0:
             return RigidOffsetTransform(
                 seed, {**base, "model": "seed", "reason": "no surface of the tool faces freely"}
             )
-        candidates = geo.compose(
-            work, geo.inverse(working_frames(cloud.points[free], cloud.normals[free]))
-        )
+        seeded_normals = geo.rotate(seed[3:], cloud.normals[free])
+        rotations = geo.multiply(tilts(seeded_normals, direction), seed[3:])
+        positions = point - geo.rotate(rotations, cloud.points[free])
+        candidates = np.concatenate([positions, rotations], axis=1)
         distance, angle = geo.pose_distance(candidates, seed)
         cost = angle / ANGLE_SCALE + distance / DISTANCE_SCALE
         best = int(np.argmin(cost))
@@ -151,7 +153,8 @@ class ToolAwareTransfer:
                 **base,
                 "model": "working-region",
                 "offset": candidates[best],
-                "work_frame": work,
+                "work_point": point,
+                "work_direction": direction,
                 "contacts": len(contacts.points),
                 "free_candidates": int(free.size),
                 "chosen_point": cloud.points[free[best]],
