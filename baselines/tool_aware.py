@@ -115,13 +115,22 @@ class ToolAwareTransfer:
     def __repr__(self) -> str:
         return "ToolAwareTransfer()"
 
-    def fit(self, corrections: CorrectionMatrix, context: TransferContext) -> ToolTransform:
-        """The transform that puts the replacement's working region where the source's was."""
+    def fit(
+        self, corrections: CorrectionMatrix, context: TransferContext | None = None
+    ) -> ToolTransform:
+        """The transform that puts the replacement's working region where the source's was.
+
+        Without a context (a caller of the old ``fit(corrections)`` form) it is X_c.
+        """
         corrections = check_corrections(corrections)
         seed_transform = self._offset_learner.fit(corrections)
         seed = getattr(seed_transform, "offset", geo.IDENTITY_POSE)
         seed_fitted = isinstance(seed_transform, RigidOffsetTransform)
         base = {"learner": LEARNER_NAME, "seed_offset": seed, "seed_fitted": seed_fitted}
+        if context is None:
+            return RigidOffsetTransform(
+                seed, {**base, "model": "seed", "reason": "no context given: fit(corrections)"}
+            )
         contacts = context.contacts
         if len(contacts.points) == 0:
             return RigidOffsetTransform(

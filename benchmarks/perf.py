@@ -119,6 +119,7 @@ SECTIONS: list[str] = [
     "tooltransfer_env.benchmarks.perf:controller_step_cost",
     "tooltransfer_env.benchmarks.perf_tools:tool_rows",
     "tooltransfer_env.benchmarks.perf_learners:learner_fit_time",
+    "tooltransfer_env.benchmarks.perf_learners:tool_aware_fit_time",
     "tooltransfer_env.benchmarks.perf_oracle:oracle_rows",
     "tooltransfer_env.benchmarks.perf_oracle:own_plan_execution",
     "tooltransfer_env.benchmarks.perf_envs:env_step_cost",

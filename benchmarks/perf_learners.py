@@ -3,11 +3,13 @@
 Every built-in learner fits the matrices of the synthetic Fig. 3 suite
 (:mod:`tooltransfer_env.synthetic`, the data the tests use): K = 7-12 keyframes (the paper's
 demonstration lengths), both structures, every built-in tool, the ``paper`` teacher's noise,
-10 % outliers and 0-50 % uncorrected keyframes.  Reported: the median and p95 fit time over
+10 % outliers and 0-50 % uncorrected keyframes (``tool-aware`` without a context: its rigid
+offset seed).  Reported: the median and p95 fit time over
 those, best-fit's median at K = 12 in wall and CPU time (target: at most 20 ms on one core;
 CPU time is what a shared machine inflates least), and the time and peak traced memory of
 one fit on 10⁴ rows (target: < 1 s and < 200 MB for every learner; the fits are linear in
-K).  Run it alone with
+K); and ``tool-aware``'s median fit time per grid cell with real contexts
+(:func:`tool_aware_fit_time`).  Run it alone with
 ``python -c "from tooltransfer_env.benchmarks.perf_learners import main; main()"``.
 """
 
@@ -20,7 +22,7 @@ import numpy as np
 
 from tooltransfer_env import geometry as geo
 from tooltransfer_env import synthetic
-from tooltransfer_env.baselines import BUILTIN_LEARNERS, GroundTruthTransform
+from tooltransfer_env.baselines import BUILTIN_LEARNERS, GroundTruthTransform, ToolAwareTransfer
 from tooltransfer_env.benchmarks.perf import SEED, Row
 from tooltransfer_env.corrections import CorrectionMatrix
 from tooltransfer_env.learners import Learner
@@ -78,7 +80,53 @@ def _seconds(learner: Learner, corrections: CorrectionMatrix, both: bool = False
     return (wall, time.process_time() - cpu) if both else wall
 
 
+def tool_aware_fit_time() -> list[Row]:
+    """Median time per grid cell to fill a context and to fit ``tool-aware`` with it.
+
+    Real contexts (replays in MuJoCo) for every task, source tool and replacement tool at
+    seed 0, with a synthetic matrix of the correction task; the context's cached pieces
+    (clouds, contacts, free surfaces) are built once before timing, as in a grid worker.
+    """
+    from tooltransfer_env import tools
+    from tooltransfer_env.benchmarks.context import transfer_context
+    from tooltransfer_env.demos import demonstrate, task_model
+
+    learner = ToolAwareTransfer()
+    rng = np.random.default_rng(SEED)
+    build, fit = [], []
+    for task in synthetic.TASKS:
+        for source in tools.SOURCE_TOOLS:
+            plan = task_model(demonstrate(task, source, SEED)).plan()
+            for replacement in tools.REPLACEMENT_TOOLS:
+                correction_task = synthetic.TASKS[(synthetic.TASKS.index(task) + 1) % 3]
+                matrix = synthetic.synthetic_matrix(
+                    rng, "orientation", correction_task, source, replacement
+                ).corrections
+                arguments = (
+                    tools.get(source),
+                    tools.get(replacement),
+                    correction_task,
+                    task,
+                    plan,
+                    SEED,
+                )
+                learner.fit(matrix, transfer_context(*arguments, True))  # fill the caches
+                start = time.perf_counter()
+                context = transfer_context(*arguments, True)
+                build.append(time.perf_counter() - start)
+                start = time.perf_counter()
+                learner.fit(matrix, context)
+                fit.append(time.perf_counter() - start)
+    return [
+        Row(
+            "learners", "tool-aware context per cell median (cached)", 1e3 * np.median(build), "ms"
+        ),
+        Row("learners", "tool-aware fit per cell median", 1e3 * float(np.median(fit)), "ms"),
+        Row("learners", "tool-aware fit per cell p95", 1e3 * float(np.percentile(fit, 95)), "ms"),
+    ]
+
+
 def main() -> None:
     """Print this section's rows."""
-    for row in learner_fit_time():
+    for row in learner_fit_time() + tool_aware_fit_time():
         print(f"{row.metric:45s} {row.value:10.3f} {row.unit}")

@@ -76,6 +76,34 @@ def test_user_learner_and_failing_learner(tmp_path, monkeypatch):
     assert [r["status"] for r in bare] == ["ok", "ok"] and bare[0]["diagnostics"] == {}
 
 
+@pytest.mark.slow
+def test_context_taking_learners_are_fitted_per_demo_task_and_fail_cleanly(tmp_path, monkeypatch):
+    """``fit(corrections, context)`` learners: one fit per demo task; failures end as cells."""
+    monkeypatch.syspath_prepend(str(TESTS))
+    learners = [
+        "grid_learners:ContextTargetTask",
+        "grid_learners:ContextBroken",
+        "grid_learners:ContextNaN",
+        "grid_learners:ContextNotATransform",
+    ]
+    records = run_grid(
+        tmp_path, "--protocol", "all", "--tasks", "hammer,hook", "--learners", ",".join(learners)
+    )
+    assert len(records) == 2 * 2 * len(learners)
+    by_learner = {name: [r for r in records if r["learner"] == name] for name in learners}
+    for record in by_learner["grid_learners:ContextTargetTask"]:
+        assert record["status"] == "ok"
+        assert record["diagnostics"]["target_task"] == record["demo_task"]
+        assert record["diagnostics"]["contacts"] > 0  # both demonstrations touch their objects
+    reasons = {
+        "grid_learners:ContextBroken": "context learner broken on purpose",
+        "grid_learners:ContextNaN": "NaN or inf",
+        "grid_learners:ContextNotATransform": "not a transform",
+    }
+    for name, reason in reasons.items():
+        assert all(r["status"] == "failed" and reason in r["error"] for r in by_learner[name])
+
+
 def test_user_teacher_given_as_module_class_runs_and_is_named_in_the_report(tmp_path, monkeypatch):
     monkeypatch.syspath_prepend(str(TESTS))
     teacher = "grid_teachers:ExactTeacher"
