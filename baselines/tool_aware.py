@@ -19,9 +19,14 @@ tools relate their working surfaces differently.  This learner also looks at the
    seed the alignment and decide the twist about ``n`` and the place along the surface; the
    shape and the contacts decide the working surface and the depth along ``n``.
 
-Assumptions: the demonstration touches the task's objects with one working surface (a
-contact-free demonstration, or one that touches with several parts, gives a poor W; with no
-contacts the learner returns X_c); the replacement's working surface is one that faces the
+Within a task (the corrections come from the target task itself) X_c already places the
+target task's working region and the learner returns it: the corrections are direct evidence
+there, the shape only a guess (moving a mug's wall onto the exact contact point of a brush's
+bristles costs a sweep - a cell seen failing before this rule).
+
+Assumptions: the demonstration touches the task's objects with one working surface (one that
+touches with several parts gives a poor working point; with no contacts the learner returns
+X_c); the replacement's working surface is one that faces the
 objects freely; the surface X_c brings closest to the source's working direction is the one
 that does the target task.  Failure modes: when X_c turns the replacement tool far from the
 target task's working pose (tools that relate their surfaces very differently), the nearest
@@ -130,6 +135,10 @@ class ToolAwareTransfer:
         if context is None:
             return RigidOffsetTransform(
                 seed, {**base, "model": "seed", "reason": "no context given: fit(corrections)"}
+            )
+        if context.correction_task == context.target_task:
+            return RigidOffsetTransform(
+                seed, {**base, "model": "seed", "reason": "corrected on the target task itself"}
             )
         contacts = context.contacts
         if len(contacts.points) == 0:
