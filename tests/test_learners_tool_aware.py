@@ -250,3 +250,15 @@ def test_no_tooltip_metadata_reaches_a_learner():
             )
             outputs.append(fitted.apply(plan.poses).tobytes())
         assert outputs[0] == outputs[1], name
+
+
+def test_tool_aware_keeps_the_correction_offset_within_a_task():
+    rng = np.random.default_rng(2)
+    vertices, faces = _box([0.0, 0.0, 0.1], [0.03, 0.03, 0.2])
+    tool = _observation(vertices, faces)
+    offset = geo.make_pose([0.03, 0.0, 0.02], geo.IDENTITY_QUAT)
+    contacts = Contacts([[0.0, 0.0, 0.2]], [[0.0, 0.0, 1.0]], [1.0])
+    context = dataclasses.replace(_context(tool, tool, contacts), target_task="hook")
+    transform = ToolAwareTransfer().fit(_corrections(offset, rng), context)
+    assert transform.diagnostics["model"] == "seed"
+    assert "target task itself" in transform.diagnostics["reason"]
