@@ -84,8 +84,9 @@ def tool_aware_fit_time() -> list[Row]:
     """Median time per grid cell to fill a context and to fit ``tool-aware`` with it.
 
     Real contexts (replays in MuJoCo) for every task, source tool and replacement tool at
-    seed 0, with a synthetic matrix of the correction task; the context's cached pieces
-    (clouds, contacts, free surfaces) are built once before timing, as in a grid worker.
+    seed 0, with a synthetic matrix of the correction task.  The first context of a (task,
+    source tool) replays the demonstration; its pieces (clouds, contacts, free surfaces) are
+    then cached, as in a grid worker, and the cells after it cost the fit only.
     """
     from tooltransfer_env import tools
     from tooltransfer_env.benchmarks.context import transfer_context
@@ -93,7 +94,7 @@ def tool_aware_fit_time() -> list[Row]:
 
     learner = ToolAwareTransfer()
     rng = np.random.default_rng(SEED)
-    build, fit = [], []
+    first, build, fit = [], [], []
     for task in synthetic.TASKS:
         for source in tools.SOURCE_TOOLS:
             plan = task_model(demonstrate(task, source, SEED)).plan()
@@ -110,7 +111,9 @@ def tool_aware_fit_time() -> list[Row]:
                     plan,
                     SEED,
                 )
+                start = time.perf_counter()
                 learner.fit(matrix, transfer_context(*arguments, True))  # fill the caches
+                first.append(time.perf_counter() - start)
                 start = time.perf_counter()
                 context = transfer_context(*arguments, True)
                 build.append(time.perf_counter() - start)
@@ -118,6 +121,7 @@ def tool_aware_fit_time() -> list[Row]:
                 learner.fit(matrix, context)
                 fit.append(time.perf_counter() - start)
     return [
+        Row("learners", "tool-aware first context + fit median", float(np.median(first)), "s"),
         Row(
             "learners", "tool-aware context per cell median (cached)", 1e3 * np.median(build), "ms"
         ),
