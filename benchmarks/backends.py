@@ -32,7 +32,14 @@ from dataclasses import dataclass, field, replace
 from multiprocessing.connection import Connection, wait
 from typing import Any
 
-from tooltransfer_env.benchmarks.pipeline import Guard, UnitJob, failed_records, run_unit
+from tooltransfer_env.benchmarks.pipeline import (
+    Collected,
+    Guard,
+    UnitJob,
+    failed_records,
+    run_unit,
+)
+from tooltransfer_env.corrections import CorrectionMatrix
 from tooltransfer_env.validation import check_choice
 
 BACKENDS = ("local", "ray")
@@ -247,6 +254,13 @@ def _remaining(attempt: _Attempt) -> list[str]:
     return [c.key for c in attempt.job.unit.cells() if c.key not in skip and c.key not in saved]
 
 
+def with_saved_corrections(job: UnitJob) -> UnitJob:
+    """``job`` carrying its correction matrix if the driver saved one (workers read no files)."""
+    if job.corrections is None and job.corrections_path.exists():
+        return replace(job, corrections=CorrectionMatrix.load(job.corrections_path))
+    return job
+
+
 def supervise(
     workers: _LocalWorkers | _RayTasks, jobs: Sequence[UnitJob], slots: int, timeout: float
 ) -> Iterator[Records]:
@@ -258,7 +272,7 @@ def supervise(
     try:
         while queue or running:
             while queue and len(running) < slots:
-                job = queue.popleft()
+                job = with_saved_corrections(queue.popleft())
                 running.append(_Attempt(job, workers.start(job)))
             guarded = [a.guard_since + timeout for a in running if a.guard is not None]
             wait_s = max(0.0, min(guarded) - time.monotonic()) if guarded else None
@@ -269,6 +283,8 @@ def supervise(
                     if isinstance(event, Guard):
                         attempt.guard = event if event.keys else None
                         attempt.guard_since = time.monotonic()
+                    elif isinstance(event, Collected):  # the driver writes every file
+                        event.matrix.save(attempt.job.corrections_path)
                     elif isinstance(event, dict):
                         attempt.saved.add(event["key"])
                         yield [event]

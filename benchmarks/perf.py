@@ -122,6 +122,7 @@ SECTIONS: list[str] = [
     "tooltransfer_env.benchmarks.perf_oracle:oracle_rows",
     "tooltransfer_env.benchmarks.perf_oracle:own_plan_execution",
     "tooltransfer_env.benchmarks.perf_envs:env_step_cost",
+    "tooltransfer_env.benchmarks.perf_grid:paper_grid",
 ]
 """The sections run, in order; each ``"module:function"`` returns a list of :class:`Row`."""
 

@@ -4,7 +4,8 @@ For a unit (correction task, source tool, replacement tool, seed):
 
 1. demonstrate the correction task with the source tool and plan it with its DMP;
 2. execute that plan with the replacement tool under the correction oracle → one correction
-   matrix (saved; a rerun loads it, so every learner and every rerun sees the same matrix);
+   matrix (sent to the driver, which saves it; a rerun hands the saved one back, so every
+   learner and every rerun sees the same matrix);
 3. fit every learner on that matrix;
 4. for each demo task of the protocol: demonstrate it with the source tool, plan it, apply
    each learner's transform to the plan, execute it with the replacement tool, and score it
@@ -16,7 +17,9 @@ raises in ``fit`` or ``apply``, whose ``fit`` returns something that is not a tr
 record saying so; the unit goes on.  Only the learner named ``ground-truth`` is the upper
 bound: it is not fitted on the corrections but uses the demo task's true transform.
 Learner code runs between :class:`Guard` events, so the process running the unit can be
-killed when it hangs and the cells it was working for marked failed.
+killed when it hangs and the cells it was working for marked failed.  Plans, environments
+and executions repeated across units come from the worker's caches
+(:mod:`~tooltransfer_env.benchmarks.worker_cache`).
 """
 
 from __future__ import annotations
@@ -35,11 +38,10 @@ from threadpoolctl import threadpool_limits
 
 from tooltransfer_env import geometry as geo
 from tooltransfer_env.baselines import GroundTruthTransform, load_learner
+from tooltransfer_env.benchmarks import worker_cache
 from tooltransfer_env.benchmarks.cells import Cell, Unit
 from tooltransfer_env.correction_structure import structure_columns
 from tooltransfer_env.corrections import CorrectionMatrix
-from tooltransfer_env.demos import demonstrate, execute_plan, task_model
-from tooltransfer_env.envs.tool_transfer import ToolTransferEnv
 from tooltransfer_env.learners import to_jsonable
 from tooltransfer_env.oracle import CorrectionOracle
 from tooltransfer_env.plan import Plan
@@ -58,10 +60,14 @@ class UnitJob:
     teacher: str
     randomize: bool
     corrections_path: Path
+    """Where the driver saves the unit's correction matrix (workers never write files)."""
     skip: frozenset[str] = frozenset()
     """Keys of cells already finished (not executed again)."""
     imports: tuple[str, ...] = ()
     """Modules imported before the unit runs (e.g. ones that register user tools)."""
+    corrections: CorrectionMatrix | None = None
+    """The matrix saved by an earlier run (loaded by the driver), so a worker on any node
+    fits the same matrix; ``None``: the worker collects it and sends it back."""
 
 
 def import_modules(names: Sequence[str]) -> None:
@@ -73,26 +79,15 @@ def import_modules(names: Sequence[str]) -> None:
             raise ValueError(f"cannot import module {name!r} given by --import: {error}") from error
 
 
-def _env(task: str, tool: str, randomize: bool) -> ToolTransferEnv:
-    return ToolTransferEnv(task=task, tool=tool, control_mode="ee_pose", randomize=randomize)
-
-
-def _plan(task: str, tool: str, seed: int, randomize: bool) -> Plan:
-    return task_model(demonstrate(task, tool, seed, randomize=randomize)).plan()
-
-
 def collect_corrections(job: UnitJob) -> tuple[CorrectionMatrix, float]:
-    """The unit's correction matrix (loaded if saved) and the seconds spent collecting it."""
-    if job.corrections_path.exists():
-        return CorrectionMatrix.load(job.corrections_path), 0.0
+    """The unit's correction matrix (the saved one if given) and the seconds spent collecting."""
+    if job.corrections is not None:
+        return job.corrections, 0.0
     unit = job.unit
     start = time.perf_counter()
-    plan = _plan(unit.correction_task, unit.source_tool, unit.seed, job.randomize)
-    env = _env(unit.correction_task, unit.replacement_tool, job.randomize)
-    oracle = CorrectionOracle(env, unit.source_tool, job.teacher)
-    matrix = oracle.collect(plan, seed=unit.seed)
-    oracle.close()
-    matrix.save(job.corrections_path)
+    plan = worker_cache.plan(unit.correction_task, unit.source_tool, unit.seed, job.randomize)
+    env = worker_cache.env(unit.correction_task, unit.replacement_tool, job.randomize)
+    matrix = CorrectionOracle(env, unit.source_tool, job.teacher).collect(plan, seed=unit.seed)
     return matrix, time.perf_counter() - start
 
 
@@ -141,8 +136,20 @@ class Guard:
 RETURNED = Guard()
 """The guarded learner code returned."""
 
-Event = Guard | dict[str, Any]
-"""What a unit yields: guards around learner code, and one record per finished cell."""
+
+@dataclass(frozen=True)
+class Collected:
+    """A unit's newly collected correction matrix, for the driver to save.
+
+    Workers may run on other machines, so they send results back instead of writing files.
+    """
+
+    matrix: CorrectionMatrix
+
+
+Event = Guard | Collected | dict[str, Any]
+"""What a unit yields: guards around learner code, its new correction matrix, and one record
+per finished cell."""
 
 
 @dataclass(frozen=True)
@@ -231,6 +238,8 @@ def _run_unit(job: UnitJob) -> Iterator[Event]:
     if not cells:
         return
     matrix, corrections_s = collect_corrections(job)
+    if job.corrections is None:
+        yield Collected(matrix)
     structure = structure_columns(matrix)
     fits: dict[str, _Fit] = {}
     for name in dict.fromkeys(c.learner for c in cells):
@@ -240,8 +249,7 @@ def _run_unit(job: UnitJob) -> Iterator[Event]:
             fits[name] = _fit(name, matrix)
             yield RETURNED
     for demo_task in dict.fromkeys(c.demo_task for c in cells):
-        plan = _plan(demo_task, unit.source_tool, unit.seed, job.randomize)
-        env = _env(demo_task, unit.replacement_tool, job.randomize)
+        plan = worker_cache.plan(demo_task, unit.source_tool, unit.seed, job.randomize)
         true_offset = true_transform(demo_task, unit.source_tool, unit.replacement_tool)
         similar = tooltip_similar(
             unit.source_tool, unit.replacement_tool, unit.correction_task, demo_task
@@ -268,10 +276,12 @@ def _run_unit(job: UnitJob) -> Iterator[Event]:
             if applied is None:
                 yield _record(cell, status="failed", error=error, **common)
                 continue
-            result = execute_plan(
-                env,
+            result = worker_cache.execute(
+                demo_task,
+                unit.replacement_tool,
+                job.randomize,
                 Plan(plan.times, applied, plan.keyframe_times, plan.constraints),
-                seed=unit.seed,
+                unit.seed,
             )
             mm, deg = transform_error(applied, plan, true_offset)
             yield _record(
@@ -280,10 +290,10 @@ def _run_unit(job: UnitJob) -> Iterator[Event]:
                 score=result["score"],
                 performance=result["performance"],
                 success=result["success"],
+                steps=result["steps"],
                 diagnostics=_diagnostics(fit.transform),
                 transform_error_mm=mm,
                 transform_error_deg=deg,
                 execute_s=time.perf_counter() - start,
                 **common,
             )
-        env.close()

@@ -1,0 +1,129 @@
+"""Performance section of the benchmark grid: cost per execution against its raw physics.
+
+Runs the paper grid (seed 0, every default learner, ``--workers 2``, local pool) into a
+temporary directory and measures its wall time and the CPU time of the driver and its workers
+(``getrusage``; the machine may be shared, so CPU time is the cost that does not depend on
+what else runs).  Its limit is the physics: every cell's execution simulates ``steps`` control
+steps of ``frame_skip`` physics steps each, whose raw cost is measured per scene by replaying
+the controls of one execution in that scene with bare ``mj_step`` calls (the same physics,
+no controller, no Python between steps).  Reported: executions per CPU-second (per core),
+CPU seconds per execution, the raw physics seconds of one execution, their ratio (target
+≤ 1.5), and the projected CPU hours of a 100,000-execution run.
+
+The grid's cost includes everything a cell needs: demonstrating and planning, collecting the
+correction matrix (oracle episodes, simulated too but not counted as the cell's physics),
+fitting the learners, and the execution itself.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+import resource
+import tempfile
+import time
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from tooltransfer_env.benchmarks import grid
+from tooltransfer_env.benchmarks.perf import SEED, Row
+from tooltransfer_env.demos import demonstrate, plan_targets, task_model
+from tooltransfer_env.envs.tool_transfer import ToolTransferEnv
+
+WORKERS = 2
+PLANNED_BY = "hammer"
+"""Source tool of the execution whose controls are replayed to time a scene's raw physics."""
+LARGE_RUN = 100_000
+"""Executions of the run whose cost is projected."""
+_STATE = mujoco.mjtState.mjSTATE_INTEGRATION
+
+
+def _cpu_seconds() -> float:
+    """User + system CPU seconds of this process and its waited-for children."""
+    total = 0.0
+    for who in (resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN):
+        usage = resource.getrusage(who)
+        total += usage.ru_utime + usage.ru_stime
+    return total
+
+
+def physics_step_seconds(task: str, tool: str, repeats: int = 3) -> float:
+    """Seconds of one raw ``mj_step`` in the scene of ``task`` with ``tool`` (best of repeats).
+
+    The controls of executing ``PLANNED_BY``'s plan with ``tool`` (seed 0) are recorded, then
+    replayed from the same initial state with bare ``mj_step`` calls.
+    """
+    env = ToolTransferEnv(task=task, tool=tool, control_mode="ee_pose")
+    plan = task_model(demonstrate(task, PLANNED_BY, SEED)).plan()
+    env.reset(seed=SEED)
+    initial = np.empty(mujoco.mj_stateSize(env.model, _STATE))
+    mujoco.mj_getState(env.model, env.data, initial, _STATE)
+    targets = plan_targets(plan, env.dt, env.tcp_pose())
+    controls = np.empty((len(targets), env.model.nu))
+    for i, target in enumerate(targets):
+        env.step(target)
+        controls[i] = env.data.ctrl
+    best = np.inf
+    data = mujoco.MjData(env.model)
+    for _ in range(repeats):
+        mujoco.mj_setState(env.model, data, initial, _STATE)
+        mujoco.mj_forward(env.model, data)
+        start = time.perf_counter()
+        for control in controls:
+            data.ctrl[:] = control
+            mujoco.mj_step(env.model, data, env.frame_skip)
+        best = min(best, time.perf_counter() - start)
+    return best / (len(controls) * env.frame_skip)
+
+
+def raw_physics_seconds(records: Iterable[dict]) -> float:
+    """Raw ``mj_step`` seconds of the executions in ``records`` (their ``steps``)."""
+    records = [r for r in records if r.get("status") == "ok"]
+    scenes = {(r["demo_task"], r["replacement_tool"]) for r in records}
+    per_step = {scene: physics_step_seconds(*scene) for scene in sorted(scenes)}
+    frame_skip = ToolTransferEnv().frame_skip
+    return sum(
+        r["steps"] * frame_skip * per_step[r["demo_task"], r["replacement_tool"]] for r in records
+    )
+
+
+def run_grid(out: Path, options: Sequence[str] = ()) -> tuple[float, float, list[dict]]:
+    """Run ``tooltransfer-bench`` into ``out``: (wall s, CPU s of driver + workers, records)."""
+    args = grid.parse_args(["--out", str(out), "--workers", str(WORKERS), *options])
+    wall, cpu = time.perf_counter(), _cpu_seconds()
+    with contextlib.redirect_stdout(io.StringIO()):
+        grid.run(args)
+    wall, cpu = time.perf_counter() - wall, _cpu_seconds() - cpu
+    lines = (out / "cells.jsonl").read_text().splitlines()
+    return wall, cpu, [json.loads(line) for line in lines]
+
+
+def throughput_rows(wall: float, cpu: float, records: list[dict], label: str) -> list[Row]:
+    """Executions/s, cost per execution and its ratio to raw physics, and a 10⁵ projection."""
+    executions = sum(r.get("status") == "ok" for r in records)
+    physics = raw_physics_seconds(records) / executions
+    per_cpu_second = executions / cpu
+    projected_hours = LARGE_RUN / per_cpu_second / 3600
+    section = f"grid {label}"
+    return [
+        Row(section, "executions", executions, "cells"),
+        Row(section, f"wall time ({WORKERS} workers)", wall, "s"),
+        Row(section, "CPU time (driver + workers)", cpu, "s"),
+        Row(section, "executions/s (wall)", executions / wall, "1/s"),
+        Row(section, "executions/s per core (CPU)", per_cpu_second, "1/s"),
+        Row(section, "CPU s per execution", cpu / executions, "s"),
+        Row(section, "raw mj_step s of one execution", physics, "s"),
+        Row(section, "cost / raw physics", cpu / executions / physics, "x"),
+        Row(section, f"projected {LARGE_RUN:,} executions", projected_hours, "core-h"),
+    ]
+
+
+def paper_grid() -> list[Row]:
+    """The paper grid (324 executions, seed 0) on the local pool with 2 workers."""
+    with tempfile.TemporaryDirectory() as out:
+        wall, cpu, records = run_grid(Path(out))
+    return throughput_rows(wall, cpu, records, "paper (seed 0)")
