@@ -10,7 +10,11 @@ code.  The supervisor here turns faults into failed cells instead of a stalled o
   cells fail with the exit code or signal, the rest rerun; dying elsewhere (collecting
   corrections, executing a plan) reruns the unit once, then its remaining cells fail;
 * the main process killed (even by SIGKILL): its workers die with it (Linux
-  ``PR_SET_PDEATHSIG``, elsewhere a thread polling the parent's PID within a second).
+  ``PR_SET_PDEATHSIG``, elsewhere a thread polling the parent's PID within a second);
+* a lost Ray node: like a dead worker (its units rerun on the other nodes, guarded cells fail).
+
+Workers never write files: records and newly collected correction matrices come back as
+events and this (driver) process saves them, so workers may run on other machines.
 
 Records are yielded one cell at a time, as soon as they arrive, so the caller saves every
 finished cell of a unit whatever happens to the rest of it.
@@ -195,9 +199,16 @@ class _LocalWorkers:
 
 
 class _RayTasks:
-    """Units as Ray generator tasks on ``$RAY_ADDRESS`` or a local instance started here."""
+    """Units as Ray generator tasks: on the cluster at ``$RAY_ADDRESS``, else a local instance.
 
-    def __init__(self, workers: int) -> None:
+    Attached to a cluster (``ray start --head`` on one machine, ``ray start --address=HEAD``
+    on the others), units run on any node; each node needs the same install of this package
+    (and of any module given with ``--import`` or as ``module:Class``).  Workers send records
+    and correction matrices back, and only this driver writes files.  ``workers=None``: as
+    many units at once as the cluster (or this machine) has CPUs.
+    """
+
+    def __init__(self, workers: int | None) -> None:
         try:
             import ray
         except ImportError as error:
@@ -213,11 +224,12 @@ class _RayTasks:
             else:  # workers import user learners (module:Class) from the driver's directory
                 path = [os.getcwd(), *filter(None, [os.environ.get("PYTHONPATH")])]
                 ray.init(
-                    num_cpus=max(workers, 1),
+                    num_cpus=workers or os.cpu_count() or 1,
                     include_dashboard=False,
                     log_to_driver=False,
                     runtime_env={"env_vars": {"PYTHONPATH": os.pathsep.join(path)}},
                 )
+        self.slots = workers or max(1, int(ray.cluster_resources().get("CPU", 1)))
         # No retries: a crash is reported as failed cells, like on the local backend.
         self._remote = ray.remote(num_cpus=1, max_retries=0)(_events)
 
@@ -328,11 +340,19 @@ def _recover(
 
 
 def run_units(
-    backend: str, jobs: Sequence[UnitJob], workers: int, timeout: float = DEFAULT_TIMEOUT
+    backend: str,
+    jobs: Sequence[UnitJob],
+    workers: int | None = None,
+    timeout: float = DEFAULT_TIMEOUT,
 ) -> Iterator[Records]:
-    """Run ``jobs`` on the named backend with ``workers`` at once; yield records as they come."""
+    """Run ``jobs`` on the named backend, ``workers`` at once; yield records as they come.
+
+    ``workers=None``: this machine's CPU count (local), the cluster's CPUs (Ray).
+    """
     check_choice("backend", backend, BACKENDS)
     if not jobs:
         return iter(())
-    pool = _LocalWorkers() if backend == "local" else _RayTasks(workers)
-    return supervise(pool, jobs, workers, timeout)
+    if backend == "local":
+        return supervise(_LocalWorkers(), jobs, workers or os.cpu_count() or 1, timeout)
+    tasks = _RayTasks(workers)
+    return supervise(tasks, jobs, tasks.slots, timeout)

@@ -121,14 +121,17 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument(
         "--workers",
         type=int,
-        default=os.cpu_count() or 1,
-        help="parallel workers (default: CPU count)",
+        default=None,
+        help="units run at once (default: the CPU count; with --backend ray and RAY_ADDRESS, "
+        "the cluster's CPUs)",
     )
     parser.add_argument(
         "--backend",
         default="local",
         choices=BACKENDS,
-        help="local process pool or Ray tasks (RAY_ADDRESS or a local instance)",
+        help="local process pool, or Ray tasks: on the running cluster at RAY_ADDRESS (e.g. "
+        "RAY_ADDRESS=HEAD_IP:6379 after `ray start --head`; every node needs this package "
+        "installed, results are written here) or else on a Ray instance started here",
     )
     parser.add_argument(
         "--timeout",
@@ -179,7 +182,7 @@ def configuration(args: argparse.Namespace) -> dict[str, Any]:
         raise ValueError(f"seeds must be integers >= 0; got {','.join(args.seeds)}")
     if len(set(seeds)) < len(seeds):
         raise ValueError(f"--seeds lists a seed more than once; got {','.join(args.seeds)}")
-    if args.workers < 1:
+    if args.workers is not None and args.workers < 1:
         raise ValueError(f"--workers must be >= 1; got {args.workers}")
     return {
         "protocol": args.protocol,
@@ -242,9 +245,14 @@ def _run(args: argparse.Namespace, config: dict[str, Any]) -> Path:
     ]
     total = sum(len(unit.cells()) for unit in units)
     remaining = sum(1 for job in jobs for cell in job.unit.cells() if cell.key not in finished)
+    workers = (
+        f"{args.workers} {args.backend} worker(s)"
+        if args.workers
+        else (f"{args.backend} workers, one per CPU")
+    )
     print(
         f"{total} cells, {total - remaining} already finished, {remaining} to run "
-        f"in {len(jobs)} units on {args.workers} {args.backend} worker(s) → {results.path}",
+        f"in {len(jobs)} units on {workers} → {results.path}",
         flush=True,
     )
     start = time.perf_counter()

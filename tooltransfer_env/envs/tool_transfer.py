@@ -19,7 +19,7 @@ from tooltransfer_env import scene as scenes
 from tooltransfer_env import tasks, tools
 from tooltransfer_env.geometry import Array
 from tooltransfer_env.robot.kinematics import pose_by_id
-from tooltransfer_env.robot.tracking import TrackingIK
+from tooltransfer_env.robot.tracking import TrackingIK, as_index
 from tooltransfer_env.tasks.base import REWARD_TERMS, Layout, Metric
 from tooltransfer_env.validation import check_choice
 
@@ -323,6 +323,8 @@ class ToolTransferEnv(gym.Env):
         arm = self.scene.arm
         self._arm = arm
         self._ik = TrackingIK(self.model, arm)
+        self._actuators = as_index(arm.actuators)  # slices where consecutive: cheaper per step
+        self._arm_qpos, self._arm_dof = as_index(arm.qpos), as_index(arm.dof)
         self._workspace_low = np.array(WORKSPACE_LOW)
         self._workspace_high = np.array(WORKSPACE_HIGH)
         self.action_space = self._make_action_space()
@@ -388,22 +390,21 @@ class ToolTransferEnv(gym.Env):
 
     def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
         """Apply ``action`` (clipped to the action space), run ``frame_skip`` physics steps."""
-        expected = (
-            f"an array of shape {self.action_space.shape} for control mode {self.control_mode!r}"
-        )
         if action is None:
-            raise ValueError(f"action is None; step() needs {expected}")
+            raise ValueError(f"action is None; step() needs {self._expected_action()}")
         try:
             action = np.asarray(action, dtype=np.float64)
         except (TypeError, ValueError) as error:
-            raise ValueError(f"action must be {expected}; got {_given(action)}") from error
-        if action.shape != self.action_space.shape:
-            raise ValueError(f"action must be {expected}; got shape {action.shape}")
+            raise ValueError(
+                f"action must be {self._expected_action()}; got {_given(action)}"
+            ) from error
+        if action.shape != self._action_low.shape:
+            raise ValueError(f"action must be {self._expected_action()}; got shape {action.shape}")
         if not np.isfinite(action).all():
             raise ValueError(f"action contains NaN or inf: {action}")
         action = np.minimum(np.maximum(action, self._action_low), self._action_high)
         self._command(action)
-        self.data.ctrl[self._arm.actuators] = self._q_command
+        self.data.ctrl[self._actuators] = self._q_command
         mujoco.mj_step(self.model, self.data, self.frame_skip)
         mujoco.mj_kinematics(self.model, self.data)  # observe poses of the new state
         self._steps += 1
@@ -413,6 +414,9 @@ class ToolTransferEnv(gym.Env):
         if self.render_mode == "human":
             self.render()
         return self._observation(), sum(terms.values()), False, truncated, self._info(metric, terms)
+
+    def _expected_action(self) -> str:
+        return f"an array of shape {self.action_space.shape} for control mode {self.control_mode!r}"
 
     def _command(self, action: Array) -> None:
         """Turn an (already clipped) action into the arm's joint targets."""
@@ -455,8 +459,8 @@ class ToolTransferEnv(gym.Env):
         if self.obs_mode == "pixels":
             return self._pixels()
         arm, data, state = self._arm, self.data, self._state
-        state[:_ARM_JOINTS] = data.qpos[arm.qpos]
-        state[_ARM_JOINTS : 2 * _ARM_JOINTS] = data.qvel[arm.dof]
+        state[:_ARM_JOINTS] = data.qpos[self._arm_qpos]
+        state[_ARM_JOINTS : 2 * _ARM_JOINTS] = data.qvel[self._arm_dof]
         state[2 * _ARM_JOINTS : 2 * _ARM_JOINTS + 3] = data.site_xpos[arm.tcp_site]
         mujoco.mju_mat2Quat(
             state[2 * _ARM_JOINTS + 3 : 3 * _ARM_JOINTS], data.site_xmat[arm.tcp_site]

@@ -30,7 +30,7 @@ MAX_STEP = 0.3
 """Largest joint change (rad, max norm) of one Newton step."""
 
 
-def _as_index(addresses: Array) -> slice | Array:
+def as_index(addresses: Array) -> slice | Array:
     """A slice for consecutive addresses (a view, cheaper than fancy indexing), else the array."""
     addresses = np.asarray(addresses)
     if np.array_equal(addresses, np.arange(addresses[0], addresses[0] + len(addresses))):
@@ -74,12 +74,13 @@ class TrackingIK:
         self._site = arm.tcp_site if site is None else int(site)
         self._body = int(model.site_bodyid[self._site])
         self._point = np.zeros(3)
-        self._dof = _as_index(arm.dof)
-        self._qadr = _as_index(arm.qpos)
+        self._dof = as_index(arm.dof)
+        self._qadr = as_index(arm.qpos)
         self._lower = np.where(arm.limited, arm.ranges[:, 0], -np.inf)
         self._upper = np.where(arm.limited, arm.ranges[:, 1], np.inf)
         self._home = np.asarray(arm.home_qpos, dtype=np.float64)
         self._continuous = ~np.asarray(arm.limited)
+        self._turning = np.flatnonzero(self._continuous)  # the joints posture() changes
         self._jac = np.zeros((6, model.nv))  # rows: position then rotation Jacobian
         self._jacp, self._jacr = self._jac[:3], self._jac[3:]
         self._error = np.zeros(6)
@@ -97,8 +98,10 @@ class TrackingIK:
 
     def posture(self, q: Array) -> Array:
         """The home posture nearest to ``q``: continuous joints keep their whole turns."""
-        turns = np.round((q - self._home) / (2 * np.pi)) * self._continuous
-        return self._home + 2 * np.pi * turns
+        posture = self._home.copy()
+        turning, home = self._turning, self._home[self._turning]
+        posture[turning] = home + 2 * np.pi * np.round((q[turning] - home) / (2 * np.pi))
+        return posture
 
     def solve(
         self,
@@ -154,10 +157,10 @@ class TrackingIK:
             mujoco.mju_cholFactor(system, 0.0)
             mujoco.mju_cholSolve(self._solution, system, error - jacobian @ pull)
             step = pull + jacobian.T @ self._solution
-            largest = max(step.max(), -step.min())
+            largest = np.abs(step).max()
             if largest > MAX_STEP:
                 step *= MAX_STEP / largest
             q += step
             self.steps += 1
-            np.clip(q, self._lower, self._upper, out=q)
+            np.minimum(np.maximum(q, self._lower, out=q), self._upper, out=q)  # a clip
         return q
