@@ -36,6 +36,7 @@ from dataclasses import dataclass, field, replace
 from multiprocessing.connection import Connection, wait
 from typing import Any
 
+from tooltransfer_env.benchmarks import worker_cache
 from tooltransfer_env.benchmarks.pipeline import (
     Collected,
     Guard,
@@ -273,6 +274,21 @@ def with_saved_corrections(job: UnitJob) -> UnitJob:
     return job
 
 
+def _take(queue: deque[UnitJob], finished: UnitJob | None) -> UnitJob:
+    """The next job; after ``finished``, first one that shares its cached executions.
+
+    A local worker that finishes a unit is the next one started, so it gets such a unit
+    and finds those executions in its cache; the order changes no result.
+    """
+    if finished is not None:
+        shared = worker_cache.sharing(finished.unit)
+        for index, job in enumerate(queue):
+            if worker_cache.sharing(job.unit) == shared:
+                del queue[index]
+                return job
+    return queue.popleft()
+
+
 def supervise(
     workers: _LocalWorkers | _RayTasks, jobs: Sequence[UnitJob], slots: int, timeout: float
 ) -> Iterator[Records]:
@@ -280,11 +296,13 @@ def supervise(
     queue = deque(jobs)
     failures: dict[Any, int] = {}
     running: list[_Attempt] = []
+    finished: UnitJob | None = None
     interrupted = True
     try:
         while queue or running:
             while queue and len(running) < slots:
-                job = with_saved_corrections(queue.popleft())
+                job = with_saved_corrections(_take(queue, finished))
+                finished = None
                 running.append(_Attempt(job, workers.start(job)))
             guarded = [a.guard_since + timeout for a in running if a.guard is not None]
             wait_s = max(0.0, min(guarded) - time.monotonic()) if guarded else None
@@ -305,6 +323,7 @@ def supervise(
                         yield failed_records(attempt.job, _remaining(attempt), reason)
                 if events and isinstance(events[-1], (_Done, _Raised)):
                     running.remove(attempt)
+                    finished = attempt.job
                     continue
                 if lost is None and attempt.guard is not None:
                     if time.monotonic() - attempt.guard_since > timeout:

@@ -6,9 +6,9 @@ temporary directory and measures its wall time and the CPU time of the driver an
 what else runs).  Its limit is the physics: every cell's execution simulates ``steps`` control
 steps of ``frame_skip`` physics steps each, whose raw cost is measured per scene by replaying
 the controls of one execution in that scene with bare ``mj_step`` calls (the same physics,
-no controller, no Python between steps).  Reported: executions per CPU-second (per core),
-CPU seconds per execution, the raw physics seconds of one execution, their ratio (target
-≤ 1.5), and the projected CPU hours of a 100,000-execution run.
+no controller, no Python between steps; CPU time, best of three).  Reported: executions per
+CPU-second (per core), CPU seconds per execution, the raw physics seconds of one execution,
+their ratio (target ≤ 1.5), and the projected CPU hours of a 100,000-execution run.
 
 The grid's cost includes everything a cell needs: demonstrating and planning, collecting the
 correction matrix (oracle episodes, simulated too but not counted as the cell's physics),
@@ -72,11 +72,11 @@ def physics_step_seconds(task: str, tool: str, repeats: int = 3) -> float:
     for _ in range(repeats):
         mujoco.mj_setState(env.model, data, initial, _STATE)
         mujoco.mj_forward(env.model, data)
-        start = time.perf_counter()
+        start = time.process_time()  # CPU time, as the grid's cost is measured
         for control in controls:
             data.ctrl[:] = control
             mujoco.mj_step(env.model, data, env.frame_skip)
-        best = min(best, time.perf_counter() - start)
+        best = min(best, time.process_time() - start)
     return best / (len(controls) * env.frame_skip)
 
 
@@ -127,3 +127,9 @@ def paper_grid() -> list[Row]:
     with tempfile.TemporaryDirectory() as out:
         wall, cpu, records = run_grid(Path(out))
     return throughput_rows(wall, cpu, records, "paper (seed 0)")
+
+
+if __name__ == "__main__":  # this section alone: python -m tooltransfer_env.benchmarks.perf_grid
+    from tooltransfer_env.benchmarks.perf import format_table
+
+    print(format_table(paper_grid()))

@@ -18,7 +18,8 @@ key and are asked for again and again across a grid:
 The simulation is deterministic (one thread, same inputs, same floating-point order), so a
 cached result is the result a rerun would give; ``tests/test_worker_cache.py`` checks that
 a reused env and a cache hit give records equal to fresh ones.  Each cache is bounded
-(least recently used dropped first), so a long grid's worker stays small.
+(least recently used dropped first), so a long grid's worker stays small.  The supervisor
+gives a worker that finished a unit another of the same :func:`sharing` group next.
 """
 
 from __future__ import annotations
@@ -28,6 +29,7 @@ from collections import OrderedDict
 from collections.abc import Callable, Hashable
 from typing import Any, Generic, TypeVar
 
+from tooltransfer_env.benchmarks.cells import Unit
 from tooltransfer_env.demos import demonstrate, execute_plan, task_model
 from tooltransfer_env.envs.tool_transfer import ToolTransferEnv
 from tooltransfer_env.plan import Plan
@@ -113,6 +115,11 @@ def execute(task: str, tool: str, randomize: bool, plan: Plan, seed: int) -> dic
     """``execute_plan`` of ``plan`` with ``tool`` from ``reset(seed)`` (cached; a copy)."""
     key = (task, tool, randomize, seed, plan_digest(plan))
     return dict(_executions.get(key, env(task, tool, randomize), plan, seed))
+
+
+def sharing(unit: Unit) -> tuple[str, str, int]:
+    """What units share cached executions by: their no-tf and ground-truth plans are equal."""
+    return (unit.source_tool, unit.replacement_tool, unit.seed)
 
 
 def stats() -> dict[str, tuple[int, int]]:

@@ -68,3 +68,21 @@ def test_warm_worker_gives_the_records_of_a_fresh_one(tmp_path):
         assert record["status"] == "ok", record
         without = {k: v for k, v in record.items() if k not in TIMINGS}
         assert without == {k: v for k, v in fresh[key].items() if k not in TIMINGS}, key
+
+
+def test_a_worker_that_finished_a_unit_gets_one_sharing_its_executions_next(tmp_path):
+    from collections import deque
+
+    from tooltransfer_env.benchmarks.backends import _take
+
+    units = [
+        Unit(t, "hammer", r, 0, ("hook",), ("no-tf",))
+        for t in ("hook", "sweep")
+        for r in ("mug", "scrub-brush")
+    ]
+    jobs = deque(UnitJob(u, DEFAULT_TEACHER, True, tmp_path / f"{u.name}.npz") for u in units)
+    first = jobs[0]
+    assert _take(jobs, None) is first  # nothing finished yet: queue order
+    taken = _take(jobs, first)  # (sweep, mug) before (hook, scrub-brush): same source/replacement
+    assert taken.unit == units[2]
+    assert [j.unit for j in jobs] == [units[1], units[3]]
