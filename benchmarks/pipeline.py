@@ -271,7 +271,7 @@ def _run_unit(job: UnitJob) -> Iterator[Event]:
                 continue
             start = time.perf_counter()
             yield Guard((cell.key,), f"apply() of learner {cell.learner!r}")
-            applied, error = _apply(fit.transform, plan.poses, cell.learner)
+            applied, error = _apply(fit.transform, plan.poses.copy(), cell.learner)
             yield RETURNED
             if applied is None:
                 yield _record(cell, status="failed", error=error, **common)

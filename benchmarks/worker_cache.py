@@ -79,7 +79,10 @@ class Bounded(Generic[V]):
 
 
 def _make_plan(task: str, tool: str, seed: int, randomize: bool) -> Plan:
-    return task_model(demonstrate(task, tool, seed, randomize=randomize)).plan()
+    plan = task_model(demonstrate(task, tool, seed, randomize=randomize)).plan()
+    for array in (plan.times, plan.poses, plan.keyframe_times):
+        array.setflags(write=False)  # shared by every later unit: nobody may change it
+    return plan
 
 
 def _make_env(task: str, tool: str, randomize: bool) -> ToolTransferEnv:
@@ -100,7 +103,7 @@ _executions: Bounded[dict[str, Any]] = Bounded(MAX_EXECUTIONS, execute_plan)
 
 
 def plan(task: str, tool: str, seed: int, randomize: bool) -> Plan:
-    """The DMP plan of ``task`` demonstrated with ``tool`` in episode ``seed`` (cached)."""
+    """The DMP plan of ``task`` with ``tool`` in episode ``seed`` (cached, read-only)."""
     key = (task, tool, seed, randomize)
     return _plans.get(key, *key)
 

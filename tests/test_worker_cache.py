@@ -28,6 +28,8 @@ def test_bounded_cache_drops_the_least_recently_used():
 
 def test_plan_digest_sees_one_ulp_of_one_pose():
     plan = worker_cache.plan("hammer", "hammer", 0, True)
+    with pytest.raises(ValueError, match="read-only"):  # shared by later units: never changed
+        plan.poses[0, 0] = 0.0
     poses = plan.poses.copy()
     poses[len(poses) // 2, 0] = np.nextafter(poses[len(poses) // 2, 0], np.inf)
     moved = Plan(plan.times, poses, plan.keyframe_times, plan.constraints)
