@@ -245,11 +245,10 @@ def _run(args: argparse.Namespace, config: dict[str, Any]) -> Path:
     ]
     total = sum(len(unit.cells()) for unit in units)
     remaining = sum(1 for job in jobs for cell in job.unit.cells() if cell.key not in finished)
-    workers = (
-        f"{args.workers} {args.backend} worker(s)"
-        if args.workers
-        else (f"{args.backend} workers, one per CPU")
-    )
+    if args.workers:
+        workers = f"{args.workers} {args.backend} worker(s)"
+    else:
+        workers = f"{args.backend} workers, one per CPU"
     print(
         f"{total} cells, {total - remaining} already finished, {remaining} to run "
         f"in {len(jobs)} units on {workers} → {results.path}",

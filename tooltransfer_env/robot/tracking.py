@@ -79,8 +79,7 @@ class TrackingIK:
         self._lower = np.where(arm.limited, arm.ranges[:, 0], -np.inf)
         self._upper = np.where(arm.limited, arm.ranges[:, 1], np.inf)
         self._home = np.asarray(arm.home_qpos, dtype=np.float64)
-        self._continuous = ~np.asarray(arm.limited)
-        self._turning = np.flatnonzero(self._continuous)  # the joints posture() changes
+        self._turning = np.flatnonzero(~np.asarray(arm.limited))  # continuous: posture() turns them
         self._jac = np.zeros((6, model.nv))  # rows: position then rotation Jacobian
         self._jacp, self._jacr = self._jac[:3], self._jac[3:]
         self._error = np.zeros(6)
