@@ -138,3 +138,20 @@ def test_source_plans_executed_unchanged_with_a_replacement_tool_mostly_fail():
     print(f"mean {values.mean():.3f}")
     assert values.mean() < 0.3
     assert np.mean(values >= 0.85) < 0.25
+
+
+@pytest.mark.parametrize("limit", [None, 150])
+def test_unwatched_execution_equals_stepping_through_every_target(limit):
+    """A bare env executes a plan with follow_targets (no per-step observations); a wrapped
+    one steps target by target. The end state and score must be the same to the bit."""
+    import gymnasium as gym
+
+    plan = plan_of("hammer", "paintbrush", 1)
+    kwargs = dict(task="hammer", tool="mug", control_mode="ee_pose", max_episode_steps=limit)
+    bare = ToolTransferEnv(**kwargs)
+    stepped = gym.wrappers.PassiveEnvChecker(ToolTransferEnv(**kwargs))
+    result = execute_plan(bare, plan, seed=1)
+    assert result == execute_plan(stepped, plan, seed=1)
+    assert result["truncated"] == (limit is not None) and result["steps"] == (limit or 420)
+    np.testing.assert_array_equal(bare.data.qpos, stepped.unwrapped.data.qpos)
+    np.testing.assert_array_equal(bare.data.qvel, stepped.unwrapped.data.qvel)

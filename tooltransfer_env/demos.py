@@ -149,12 +149,15 @@ def execute_plan(
         raise ValueError("execute_plan needs a ToolTransferEnv with control_mode='ee_pose'")
     _, info = env.reset(seed=seed)
     targets = plan_targets(plan, base.dt, base.tcp_pose(), settle)
-    steps, truncated = 0, False
-    for target in targets:
-        _, _, terminated, truncated, info = env.step(target)
-        steps += 1
-        if terminated or truncated:
-            break
+    if env is base and base.render_mode is None:  # nobody watches the steps: observe the end
+        steps, truncated, info = base.follow_targets(targets)
+    else:
+        steps, truncated = 0, False
+        for target in targets:
+            _, _, terminated, truncated, info = env.step(target)
+            steps += 1
+            if terminated or truncated:
+                break
     result = {k: v for k, v in info.items() if not k.startswith("reward_")}
     result.pop("tooltip_position", None)
     return {**result, "steps": steps, "truncated": truncated}

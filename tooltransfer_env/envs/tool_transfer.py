@@ -415,6 +415,36 @@ class ToolTransferEnv(gym.Env):
             self.render()
         return self._observation(), sum(terms.values()), False, truncated, self._info(metric, terms)
 
+    def follow_targets(self, targets: Any) -> tuple[int, bool, dict[str, Any]]:
+        """Step through ``(N, 7)`` ``ee_pose`` targets; observe only after the last one.
+
+        The same commands and physics as one :meth:`step` per target (stopping at
+        ``max_episode_steps``), without the per-step observation, reward and metric that
+        nobody reads when only the end is scored (``execute_plan``).  Returns the steps
+        taken, whether the episode limit cut the targets short, and the last step's info.
+        """
+        if self.control_mode != "ee_pose":
+            raise ValueError(
+                f"follow_targets needs control_mode='ee_pose'; got {self.control_mode!r}"
+            )
+        targets = np.asarray(targets, dtype=np.float64)
+        if targets.ndim != 2 or targets.shape[1:] != self._action_low.shape:
+            raise ValueError(f"targets must have shape (N, 7); got {targets.shape}")
+        if not np.isfinite(targets).all():
+            raise ValueError("targets contain NaN or inf")
+        truncated = False
+        if self.max_episode_steps is not None:
+            left = max(self.max_episode_steps - self._steps, 0)
+            truncated, targets = len(targets) >= left, targets[:left]
+        for action in np.minimum(np.maximum(targets, self._action_low), self._action_high):
+            self._command(action)
+            self.data.ctrl[self._actuators] = self._q_command
+            mujoco.mj_step(self.model, self.data, self.frame_skip)
+            self._steps += 1
+        mujoco.mj_kinematics(self.model, self.data)
+        metric = self.scene.objects.metric(self.data, self.layout)
+        return len(targets), truncated, self._info(metric, self._reward_terms(metric))
+
     def _expected_action(self) -> str:
         return f"an array of shape {self.action_space.shape} for control mode {self.control_mode!r}"
 
