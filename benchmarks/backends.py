@@ -10,7 +10,11 @@ code.  The supervisor here turns faults into failed cells instead of a stalled o
   cells fail with the exit code or signal, the rest rerun; dying elsewhere (collecting
   corrections, executing a plan) reruns the unit once, then its remaining cells fail;
 * the main process killed (even by SIGKILL): its workers die with it (Linux
-  ``PR_SET_PDEATHSIG``, elsewhere a thread polling the parent's PID within a second).
+  ``PR_SET_PDEATHSIG``, elsewhere a thread polling the parent's PID within a second);
+* a lost Ray node: like a dead worker (its units rerun on the other nodes, guarded cells fail).
+
+Workers never write files: records and newly collected correction matrices come back as
+events and this (driver) process saves them, so workers may run on other machines.
 
 Records are yielded one cell at a time, as soon as they arrive, so the caller saves every
 finished cell of a unit whatever happens to the rest of it.
@@ -32,7 +36,15 @@ from dataclasses import dataclass, field, replace
 from multiprocessing.connection import Connection, wait
 from typing import Any
 
-from tooltransfer_env.benchmarks.pipeline import Guard, UnitJob, failed_records, run_unit
+from tooltransfer_env.benchmarks import worker_cache
+from tooltransfer_env.benchmarks.pipeline import (
+    Collected,
+    Guard,
+    UnitJob,
+    failed_records,
+    run_unit,
+)
+from tooltransfer_env.corrections import CorrectionMatrix
 from tooltransfer_env.validation import check_choice
 
 BACKENDS = ("local", "ray")
@@ -188,9 +200,16 @@ class _LocalWorkers:
 
 
 class _RayTasks:
-    """Units as Ray generator tasks on ``$RAY_ADDRESS`` or a local instance started here."""
+    """Units as Ray generator tasks: on the cluster at ``$RAY_ADDRESS``, else a local instance.
 
-    def __init__(self, workers: int) -> None:
+    Attached to a cluster (``ray start --head`` on one machine, ``ray start --address=HEAD``
+    on the others), units run on any node; each node needs the same install of this package
+    (and of any module given with ``--import`` or as ``module:Class``).  Workers send records
+    and correction matrices back, and only this driver writes files.  ``workers=None``: as
+    many units at once as the cluster (or this machine) has CPUs.
+    """
+
+    def __init__(self, workers: int | None) -> None:
         try:
             import ray
         except ImportError as error:
@@ -206,11 +225,12 @@ class _RayTasks:
             else:  # workers import user learners (module:Class) from the driver's directory
                 path = [os.getcwd(), *filter(None, [os.environ.get("PYTHONPATH")])]
                 ray.init(
-                    num_cpus=max(workers, 1),
+                    num_cpus=workers or os.cpu_count() or 1,
                     include_dashboard=False,
                     log_to_driver=False,
                     runtime_env={"env_vars": {"PYTHONPATH": os.pathsep.join(path)}},
                 )
+        self.slots = workers or max(1, int(ray.cluster_resources().get("CPU", 1)))
         # No retries: a crash is reported as failed cells, like on the local backend.
         self._remote = ray.remote(num_cpus=1, max_retries=0)(_events)
 
@@ -247,6 +267,28 @@ def _remaining(attempt: _Attempt) -> list[str]:
     return [c.key for c in attempt.job.unit.cells() if c.key not in skip and c.key not in saved]
 
 
+def with_saved_corrections(job: UnitJob) -> UnitJob:
+    """``job`` carrying its correction matrix if the driver saved one (workers read no files)."""
+    if job.corrections is None and job.corrections_path.exists():
+        return replace(job, corrections=CorrectionMatrix.load(job.corrections_path))
+    return job
+
+
+def _take(queue: deque[UnitJob], finished: UnitJob | None) -> UnitJob:
+    """The next job; after ``finished``, first one that shares its cached executions.
+
+    A local worker that finishes a unit is the next one started, so it gets such a unit
+    and finds those executions in its cache; the order changes no result.
+    """
+    if finished is not None:
+        shared = worker_cache.sharing(finished.unit)
+        for index, job in enumerate(queue):
+            if worker_cache.sharing(job.unit) == shared:
+                del queue[index]
+                return job
+    return queue.popleft()
+
+
 def supervise(
     workers: _LocalWorkers | _RayTasks, jobs: Sequence[UnitJob], slots: int, timeout: float
 ) -> Iterator[Records]:
@@ -254,11 +296,13 @@ def supervise(
     queue = deque(jobs)
     failures: dict[Any, int] = {}
     running: list[_Attempt] = []
+    finished: UnitJob | None = None
     interrupted = True
     try:
         while queue or running:
             while queue and len(running) < slots:
-                job = queue.popleft()
+                job = with_saved_corrections(_take(queue, finished))
+                finished = None
                 running.append(_Attempt(job, workers.start(job)))
             guarded = [a.guard_since + timeout for a in running if a.guard is not None]
             wait_s = max(0.0, min(guarded) - time.monotonic()) if guarded else None
@@ -269,6 +313,8 @@ def supervise(
                     if isinstance(event, Guard):
                         attempt.guard = event if event.keys else None
                         attempt.guard_since = time.monotonic()
+                    elif isinstance(event, Collected):  # the driver writes every file
+                        event.matrix.save(attempt.job.corrections_path)
                     elif isinstance(event, dict):
                         attempt.saved.add(event["key"])
                         yield [event]
@@ -277,6 +323,7 @@ def supervise(
                         yield failed_records(attempt.job, _remaining(attempt), reason)
                 if events and isinstance(events[-1], (_Done, _Raised)):
                     running.remove(attempt)
+                    finished = attempt.job
                     continue
                 if lost is None and attempt.guard is not None:
                     if time.monotonic() - attempt.guard_since > timeout:
@@ -312,11 +359,19 @@ def _recover(
 
 
 def run_units(
-    backend: str, jobs: Sequence[UnitJob], workers: int, timeout: float = DEFAULT_TIMEOUT
+    backend: str,
+    jobs: Sequence[UnitJob],
+    workers: int | None = None,
+    timeout: float = DEFAULT_TIMEOUT,
 ) -> Iterator[Records]:
-    """Run ``jobs`` on the named backend with ``workers`` at once; yield records as they come."""
+    """Run ``jobs`` on the named backend, ``workers`` at once; yield records as they come.
+
+    ``workers=None``: this machine's CPU count (local), the cluster's CPUs (Ray).
+    """
     check_choice("backend", backend, BACKENDS)
     if not jobs:
         return iter(())
-    pool = _LocalWorkers() if backend == "local" else _RayTasks(workers)
-    return supervise(pool, jobs, workers, timeout)
+    if backend == "local":
+        return supervise(_LocalWorkers(), jobs, workers or os.cpu_count() or 1, timeout)
+    tasks = _RayTasks(workers)
+    return supervise(tasks, jobs, tasks.slots, timeout)

@@ -159,14 +159,17 @@ def execute_plan(
     if on_step is not None:
         on_step(base.data)
     targets = plan_targets(plan, base.dt, base.tcp_pose(), settle)
-    steps, truncated = 0, False
-    for target in targets:
-        _, _, terminated, truncated, info = env.step(target)
-        steps += 1
-        if on_step is not None:
-            on_step(base.data)
-        if terminated or truncated:
-            break
+    if on_step is None and env is base and base.render_mode is None:  # nobody watches
+        steps, truncated, info = base.follow_targets(targets)  # observe the end only
+    else:
+        steps, truncated = 0, False
+        for target in targets:
+            _, _, terminated, truncated, info = env.step(target)
+            steps += 1
+            if on_step is not None:
+                on_step(base.data)
+            if terminated or truncated:
+                break
     result = {k: v for k, v in info.items() if not k.startswith("reward_")}
     result.pop("tooltip_position", None)
     return {**result, "steps": steps, "truncated": truncated}
