@@ -279,7 +279,7 @@ def _run(args: argparse.Namespace, config: dict[str, Any]) -> Path:
             results.corrections_path(unit.name),
             frozenset(finished),
             tuple(args.imports),
-            {cell.key: videos[cell.key] for cell in unit.cells() if cell.key in videos},
+            videos={cell.key: videos[cell.key] for cell in unit.cells() if cell.key in videos},
         )
         for unit in units
         if any(cell.key not in finished for cell in unit.cells())
