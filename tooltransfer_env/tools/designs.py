@@ -67,6 +67,7 @@ from collections.abc import Callable, Sequence
 import numpy as np
 import trimesh
 
+from tooltransfer_env.tools import meshes
 from tooltransfer_env.tools.frames import frame_pose, grasp_pose
 from tooltransfer_env.tools.meshes import Part, difference
 
@@ -130,22 +131,37 @@ def _rotation_x(angle: float) -> np.ndarray:
     return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
 
 
-def paintbrush() -> ToolDesign:
+def paintbrush(
+    handle_length: float = 0.165,
+    bristle_length: float = 0.06,
+    bristle_width: float = 0.025,
+    tip_half_thickness: float = 0.003,
+    grasp_height: float = 0.09,
+) -> ToolDesign:
     """A 25 cm flat paintbrush: oval handle, ferrule, tapered bristle block.
 
     Tool frame: origin at the handle butt, +z towards the bristles, the bristle block wide
     along x (2.5 cm) and thin along y (1 cm).  Held mid-handle from the +y side, square to
-    the handle, fingers closing along x.
+    the handle, fingers closing along x.  The arguments (m) shape a family member
+    (:mod:`tooltransfer_env.tools.families`); the defaults are the built-in brush.
     """
-    tip_z, base_z = 0.25, 0.19
-    half_thick_base, half_thick_tip = 0.005, 0.003
+    ferrule_start = handle_length - 0.005  # the ferrule sleeves the handle's last 5 mm
+    base_z = ferrule_start + 0.03
+    tip_z = base_z + bristle_length
+    half_thick_base, half_thick_tip = 0.005, tip_half_thickness
+    half_width = 0.5 * bristle_width
     bristles = _hull(
-        [[sx * 0.0125, sy * half_thick_base, base_z] for sx in (-1, 1) for sy in (-1, 1)]
-        + [[sx * 0.0115, sy * half_thick_tip, tip_z] for sx in (-1, 1) for sy in (-1, 1)]
+        [[sx * half_width, sy * half_thick_base, base_z] for sx in (-1, 1) for sy in (-1, 1)]
+        + [
+            [sx * (half_width - 0.001), sy * half_thick_tip, tip_z]
+            for sx in (-1, 1)
+            for sy in (-1, 1)
+        ]
     )
+    ferrule = _box([bristle_width + 0.003, 0.013, 0.03], [0.0, 0.0, ferrule_start + 0.015])
     parts = (
-        Part(_rod(0.0095, 0.0075, 0.0, 0.165), WOOD, "wood"),
-        Part(_box([0.028, 0.013, 0.03], [0.0, 0.0, 0.175]), SHEET_METAL_FERRULE, "ferrule"),
+        Part(_rod(0.0095, 0.0075, 0.0, handle_length), WOOD, "wood"),
+        Part(ferrule, SHEET_METAL_FERRULE, "ferrule"),
         Part(bristles, PACKED_BRISTLES, "bristles"),
     )
     # The working end: the two wide bristle faces, 1 cm above the tip; they lean by the taper.
@@ -164,7 +180,9 @@ def paintbrush() -> ToolDesign:
         description="25 cm flat paintbrush (source tool): bristles hook and sweep, butt hammers",
         role="source",
         parts=parts,
-        grasp=grasp_pose([0.0, 0.0, 0.09], approach=[0.0, -1.0, 0.0], closing=[1.0, 0.0, 0.0]),
+        grasp=grasp_pose(
+            [0.0, 0.0, grasp_height], approach=[0.0, -1.0, 0.0], closing=[1.0, 0.0, 0.0]
+        ),
         tooltips=tooltips,
         task_tooltips={"hook": "bristles_near", "sweep": "bristles_far", "hammer": "butt"},
         coacd_threshold=0.02,
@@ -173,16 +191,22 @@ def paintbrush() -> ToolDesign:
     )
 
 
-def hammer() -> ToolDesign:
+def hammer(
+    head_height: float = 0.284,
+    face_reach: float = 0.062,
+    claw_sweep_deg: float = 60.0,
+    grasp_height: float = 0.075,
+) -> ToolDesign:
     """A 30 cm claw hammer: oval hickory handle, steel head with a face and a curved claw.
 
     Tool frame: origin at the handle butt, +z up the handle, the head along x (face at +x,
     claw at −x).  Held 7.5 cm from the butt, the approach tilted 32° back along the handle
-    and coming from the head's +y side, fingers closing across the handle's wide axis.
+    and coming from the head's +y side, fingers closing across the handle's wide axis.  The
+    arguments (m, deg) shape a family member; the defaults are the built-in hammer.
     """
-    head_z = 0.284
+    head_z = head_height
     head_radius = 0.013
-    claw_radius, claw_sweep = 0.05, np.radians(60.0)
+    claw_radius, claw_sweep = 0.05, np.radians(claw_sweep_deg)
     claw_start = np.array([-0.013, 0.0, head_z])
     claw_centre = claw_start - [0.0, 0.0, claw_radius]
     stations = np.linspace(0.0, claw_sweep, 6)
@@ -197,11 +221,13 @@ def hammer() -> ToolDesign:
         )
     claw = [_hull(a + b) for a, b in itertools.pairwise(rings)]
     face_side = trimesh.creation.cylinder(
-        radius=0.011, segment=[[0.0, 0.0, head_z], [0.055, 0.0, head_z]], sections=ROUND_SECTIONS
+        radius=0.011,
+        segment=[[0.0, 0.0, head_z], [face_reach - 0.007, 0.0, head_z]],
+        sections=ROUND_SECTIONS,
     )
     face = trimesh.creation.cylinder(
         radius=head_radius,
-        segment=[[0.052, 0.0, head_z], [0.062, 0.0, head_z]],
+        segment=[[face_reach - 0.01, 0.0, head_z], [face_reach, 0.0, head_z]],
         sections=ROUND_SECTIONS,
     )
     parts = (
@@ -214,9 +240,9 @@ def hammer() -> ToolDesign:
     tip_angle = claw_sweep
     claw_tip = claw_centre + claw_radius * np.array([-np.sin(tip_angle), 0.0, np.cos(tip_angle)])
     claw_direction = np.array([-np.cos(tip_angle), 0.0, -np.sin(tip_angle)])
-    grasp_point = np.array([0.0, 0.0, 0.075])
+    grasp_point = np.array([0.0, 0.0, grasp_height])
     tooltips = {
-        "face": frame_pose([0.062, 0.0, head_z], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]),
+        "face": frame_pose([face_reach, 0.0, head_z], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]),
         "head_side": frame_pose([0.0, -head_radius, head_z], [0.0, -1.0, 0.0], [0, 0, 1]),
         "claw": frame_pose(claw_tip, claw_direction, claw_tip - grasp_point),
     }
@@ -236,19 +262,25 @@ def hammer() -> ToolDesign:
     )
 
 
-def spatula() -> ToolDesign:
+def spatula(
+    crank_deg: float = 20.0,
+    blade_length: float = 0.11,
+    blade_width: float = 0.075,
+    grasp_height: float = 0.05,
+) -> ToolDesign:
     """A 28 cm nylon turner: flat handle, neck cranked 20°, 7.5 × 11 cm blade.
 
     Tool frame: origin at the handle butt, +z along the handle, blade width along x; the
     neck drops the blade towards −y.  Held 5 cm from the butt from the blade's top side,
-    fingers closing across the handle's width.
+    fingers closing across the handle's width.  The arguments (deg, m) shape a family
+    member; the defaults are the built-in turner.
     """
-    crank = np.radians(20.0)
+    crank = np.radians(crank_deg)
     along = np.array([0.0, -np.sin(crank), np.cos(crank)])  # down the blade
     normal = np.array([0.0, -np.cos(crank), -np.sin(crank)])  # out of the top (handle) side
     rotation = _rotation_x(crank)  # takes +z to ``along`` and +y to ``-normal``
     neck_start = np.array([0.0, 0.0065, 0.145])  # at the handle's underside edge
-    neck_length, blade_length, blade_width, blade_thickness = 0.04, 0.11, 0.075, 0.003
+    neck_length, blade_thickness = 0.04, 0.003
     blade_start = neck_start + neck_length * along
     front = blade_start + blade_length * along
     # The neck is twice the blade's thickness, flush with the blade's underside.
@@ -285,7 +317,7 @@ def spatula() -> ToolDesign:
         "blade underside hammers",
         role="source",
         parts=parts,
-        grasp=grasp_pose([0.0, 0.0, 0.05], approach=-arm, closing=[-1.0, 0.0, 0.0]),
+        grasp=grasp_pose([0.0, 0.0, grasp_height], approach=-arm, closing=[-1.0, 0.0, 0.0]),
         tooltips=tooltips,
         task_tooltips={"hook": "blade_tip", "sweep": "blade_edge", "hammer": "blade_under"},
         coacd_threshold=0.02,
@@ -294,16 +326,23 @@ def spatula() -> ToolDesign:
     )
 
 
-def mug() -> ToolDesign:
+def mug(
+    radius: float = 0.04,
+    height: float = 0.10,
+    loop_radius: float = 0.026,
+    grasp_bend_deg: float = 45.0,
+) -> ToolDesign:
     """A ceramic mug, 10 cm tall and 8 cm across, with a loop handle; held by the handle.
 
     Tool frame: origin at the centre of the bottom, +z up the mug's axis, handle on +x.  The
     fingers close across the loop (along y) at its upper outer bend, approaching along the
-    loop's radius from above and outside.
+    loop's radius from above and outside.  The arguments (m, deg) shape a family member; the
+    defaults are the built-in mug (5.5 mm wall, the loop's centre 3 mm outside the wall and
+    at 55 % of the height).
     """
-    radius, inner_radius, height, bottom = 0.04, 0.0345, 0.10, 0.006
-    loop_centre = np.array([0.043, 0.0, 0.055])
-    loop_radius, tube_radius = 0.026, 0.0065
+    inner_radius, bottom = radius - 0.0055, 0.006
+    loop_centre = np.array([radius + 0.003, 0.0, 0.55 * height])
+    tube_radius = 0.0065
     outer = trimesh.creation.cylinder(
         radius=radius, segment=[[0, 0, 0], [0, 0, height]], sections=MUG_SECTIONS
     )
@@ -325,7 +364,7 @@ def mug() -> ToolDesign:
         # The lip opposite the handle, the opening facing the work: it catches.
         "rim": frame_pose([rim_x, 0.0, height], [0.0, 0.0, 1.0], [-1.0, 0.0, 0.0]),
     }
-    bend = np.radians(45.0)
+    bend = np.radians(grasp_bend_deg)
     outward = np.array([np.cos(bend), 0.0, np.sin(bend)])
     return ToolDesign(
         name="mug",
@@ -342,25 +381,35 @@ def mug() -> ToolDesign:
     )
 
 
-def scrub_brush() -> ToolDesign:
+def scrub_brush(
+    length: float = 0.15,
+    width: float = 0.06,
+    back_height: float = 0.025,
+    pad_depth: float = 0.02,
+    grasp_inset: float = 0.025,
+) -> ToolDesign:
     """A 15 × 6 cm wooden scrub-brush with a 2 cm bristle pad; held across one end.
 
     Tool frame: origin at the centre of the back's underside, the body long along x and
     6 cm wide along y, the back above (+z) and the bristles below.  The fingers close across
-    the width near the +x end, approaching from above that end at 40° to the body.
+    the width near the +x end (``grasp_inset`` from it), approaching from above that end at
+    40° to the body.  The arguments (m) shape a family member; the defaults are the built-in
+    brush (its pad 5 mm in from the back's edges).
     """
-    length, width, back_height = 0.15, 0.06, 0.025
     back = _box([length, width, back_height], [0.0, 0.0, 0.5 * back_height])
-    pad = _box([0.14, 0.05, 0.02], [0.0, 0.0, -0.01])
+    pad = _box([length - 0.01, width - 0.01, pad_depth], [0.0, 0.0, -0.5 * pad_depth])
+    free_end = -0.5 * length
     parts = (Part(back, LIGHT_WOOD, "wood"), Part(pad, BRISTLE_PAD, "bristles"))
     tooltips = {
         # The bristle pad near the free end: it sweeps.
-        "bristles": frame_pose([-0.06, 0.0, -0.02], [0.0, 0.0, -1.0], [-1.0, 0.0, 0.0]),
+        "bristles": frame_pose(
+            [free_end + 0.015, 0.0, -pad_depth], [0.0, 0.0, -1.0], [-1.0, 0.0, 0.0]
+        ),
         # The flat wooden back near the free end: it pulls.
-        "back": frame_pose([-0.065, 0.0, back_height], [0.0, 0.0, 1.0], [-1.0, 0.0, 0.0]),
+        "back": frame_pose([free_end + 0.01, 0.0, back_height], [0.0, 0.0, 1.0], [-1, 0, 0]),
         # The wooden end face of the free end: it strikes.  On the body's axis the hand gives
         # no tangent: +x points to the bristle side.
-        "end": frame_pose([-length / 2, 0.0, 0.5 * back_height], [-1.0, 0.0, 0.0], [0, 0, -1]),
+        "end": frame_pose([free_end, 0.0, 0.5 * back_height], [-1.0, 0.0, 0.0], [0, 0, -1]),
     }
     tilt = np.radians(40.0)
     arm = np.array([np.cos(tilt), 0.0, np.sin(tilt)])
@@ -370,7 +419,9 @@ def scrub_brush() -> ToolDesign:
         "end hammers",
         role="replacement",
         parts=parts,
-        grasp=grasp_pose([0.05, 0.0, 0.5 * back_height], approach=-arm, closing=[0, -1, 0]),
+        grasp=grasp_pose(
+            [-free_end - grasp_inset, 0.0, 0.5 * back_height], approach=-arm, closing=[0, -1, 0]
+        ),
         tooltips=tooltips,
         task_tooltips={"hook": "back", "sweep": "bristles", "hammer": "end"},
         coacd_threshold=0.05,
@@ -379,7 +430,92 @@ def scrub_brush() -> ToolDesign:
     )
 
 
-DESIGNS: dict[str, Callable[[], ToolDesign]] = {
+def wooden_spoon(
+    handle_length: float = 0.24,
+    handle_radius: float = 0.007,
+    bowl_half_width: float = 0.0225,
+    bowl_half_length: float = 0.0325,
+    bowl_half_thickness: float = 0.007,
+    grasp_height: float = 0.08,
+) -> ToolDesign:
+    """A wooden spoon: a round beech handle and a solid oval bowl at its end (not built in).
+
+    Tool frame as the paintbrush's: origin at the butt, +z up the handle, the bowl wide along
+    x and thin along y, held from the +y side with the fingers closing across the handle.
+    Like the brush's bristles, the bowl works 1 cm short of its tip: its face on the hand's
+    (+y) side hooks, its far face sweeps; the butt taps.  The defaults are the README's
+    user-tool spoon (``examples/make_wooden_spoon.py``).
+    """
+    handle = _rod(handle_radius, handle_radius, 0.0, handle_length)
+    bowl = trimesh.creation.icosphere(subdivisions=3, radius=1.0)
+    bowl.apply_scale([bowl_half_width, bowl_half_thickness, bowl_half_length])
+    bowl_centre = np.array([0.0, 0.0, handle_length + bowl_half_length - 0.01])
+    bowl.apply_translation(bowl_centre)
+    parts = (Part(handle, WOOD, "wood"), Part(bowl, WOOD, "wood"))
+    semi_axes = np.array([bowl_half_width, bowl_half_thickness, bowl_half_length])
+    tooltips = {"butt": frame_pose([0.0, 0.0, 0.0], [0.0, 0.0, -1.0], [1.0, 0.0, 0.0])}
+    for name, side in (("bowl_front", 1.0), ("bowl_back", -1.0)):
+        # On the bowl's triangles (not the ideal ellipsoid), with the ellipsoid's normal there.
+        inside = bowl_centre + np.array([0.0, 0.0, bowl_half_length - 0.01])
+        hits = meshes.line_hits(bowl, inside, np.array([0.0, side, 0.0]))
+        point = inside + np.array([0.0, side * hits[hits > 0].min(), 0.0])
+        normal = (point - bowl_centre) / semi_axes**2
+        tooltips[name] = frame_pose(point, normal, [0.0, 0.0, 1.0])
+    return ToolDesign(
+        name="wooden-spoon",
+        description="wooden spoon (improvised tool): bowl front hooks, bowl back sweeps, butt taps",
+        role="replacement",
+        parts=parts,
+        grasp=grasp_pose(
+            [0.0, 0.0, grasp_height], approach=[0.0, -1.0, 0.0], closing=[1.0, 0.0, 0.0]
+        ),
+        tooltips=tooltips,
+        task_tooltips={"hook": "bowl_front", "sweep": "bowl_back", "hammer": "butt"},
+        coacd_threshold=0.03,
+        coacd_max_pieces=8,
+        rgba=(0.8, 0.62, 0.4, 1.0),
+    )
+
+
+def ruler(
+    length: float = 0.30,
+    width: float = 0.03,
+    thickness: float = 0.004,
+    grasp_height: float = 0.06,
+) -> ToolDesign:
+    """A flat wooden ruler held near one end (not built in).
+
+    Tool frame: origin at the centre of the held end, +z along the ruler, its width along x
+    and thickness along y; held from the +y side with the fingers closing across the width.
+    Its far end works like a paintbrush's bristles: the near (+y) face hooks, the far face
+    sweeps, and the held end's edge taps.
+    """
+    body = _box([width, thickness, length], [0.0, 0.0, 0.5 * length])
+    face_z = length - 0.01
+    half = 0.5 * thickness
+    tooltips = {
+        "near_face": frame_pose([0.0, half, face_z], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]),
+        "far_face": frame_pose([0.0, -half, face_z], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0]),
+        "end": frame_pose([0.0, 0.0, 0.0], [0.0, 0.0, -1.0], [1.0, 0.0, 0.0]),
+    }
+    return ToolDesign(
+        name="ruler",
+        description="flat wooden ruler (improvised tool): far end's faces hook and sweep, "
+        "held end taps",
+        role="replacement",
+        parts=(Part(body, WOOD, "wood"),),
+        grasp=grasp_pose(
+            [0.0, 0.0, grasp_height], approach=[0.0, -1.0, 0.0], closing=[1.0, 0.0, 0.0]
+        ),
+        tooltips=tooltips,
+        task_tooltips={"hook": "near_face", "sweep": "far_face", "hammer": "end"},
+        coacd_threshold=0.05,
+        coacd_max_pieces=2,
+        rgba=(0.9, 0.78, 0.45, 1.0),
+    )
+
+
+DESIGNS: dict[str, Callable[[], ToolDesign]] = {  # the built-in tools
     "paintbrush": paintbrush,
     "hammer": hammer,
     "spatula": spatula,
