@@ -16,8 +16,8 @@ from dataclasses import asdict, dataclass
 
 from tooltransfer_env.validation import check_choice
 
-PROTOCOLS = ("within", "across", "all")
-"""Grid protocols, as in the paper's Sec. 5.4."""
+PROTOCOLS = ("within", "across", "all", "extended")
+"""Grid protocols: the paper's Sec. 5.4, and ``extended`` (its cells over generated tools)."""
 
 
 @dataclass(frozen=True, order=True)
@@ -80,7 +80,7 @@ def demo_tasks_for(protocol: str, correction_task: str, tasks: tuple[str, ...]) 
     if protocol == "within":
         return (correction_task,)
     others = tuple(t for t in tasks if t != correction_task)
-    return others if protocol == "across" else (correction_task, *others)
+    return others if protocol == "across" else (correction_task, *others)  # all, extended
 
 
 def make_units(

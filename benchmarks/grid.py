@@ -15,6 +15,7 @@ Examples::
     tooltransfer-bench                                  # the full paper grid, seed 0
     tooltransfer-bench --protocol within --learners best-fit,rigid-offset --seeds 0,1,2
     tooltransfer-bench --learners no-tf,my_package.learners:MyLearner --out results/mine
+    tooltransfer-bench --protocol extended --family-size 5   # 5 generated tools per family
 """
 
 from __future__ import annotations
@@ -40,6 +41,7 @@ from tooltransfer_env.benchmarks.pipeline import UnitJob, import_modules
 from tooltransfer_env.benchmarks.report import markdown_report, unique_cells, write_report
 from tooltransfer_env.benchmarks.storage import ResultsDir, exclusive
 from tooltransfer_env.teachers import DEFAULT_TEACHER, TEACHER_PROFILES, load_teacher
+from tooltransfer_env.tools import families
 from tooltransfer_env.validation import check_choice
 
 DEFAULT_LEARNERS = ("no-tf", "linear", "rotation", "best-fit", "rigid-offset", "ground-truth")
@@ -84,7 +86,27 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         "--protocol",
         default="all",
         choices=PROTOCOLS,
-        help="within-task, across-task, or both (default: all)",
+        help="within-task, across-task, or both (default: all); extended: both, "
+        "transferred to generated tools of the replacement families",
+    )
+    parser.add_argument(
+        "--family-size",
+        type=int,
+        default=5,
+        help="extended protocol: generated tools per family (default 5)",
+    )
+    parser.add_argument(
+        "--families",
+        type=_names,
+        default=families.REPLACEMENT_FAMILIES,
+        help="extended protocol: families to generate replacements from "
+        f"(default: {','.join(families.REPLACEMENT_FAMILIES)})",
+    )
+    parser.add_argument(
+        "--family-seed",
+        type=int,
+        default=0,
+        help="extended protocol: seed the family members are drawn with (default 0)",
     )
     parser.add_argument(
         "--learners",
@@ -155,12 +177,31 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     return parser.parse_args(argv)
 
 
+def replacement_tools(args: argparse.Namespace) -> tuple[str, ...]:
+    """``--replacements``, or for the extended protocol the generated tools (registered here)."""
+    if args.protocol != "extended":
+        return tuple(args.replacements)
+    if args.family_size < 1 or args.family_seed < 0:
+        raise ValueError(
+            f"--family-size must be >= 1 and --family-seed >= 0; got {args.family_size}, "
+            f"{args.family_seed}"
+        )
+    for family in args.families:
+        check_choice("family", family, families.FAMILIES)
+    return tuple(
+        tool.name
+        for family in args.families
+        for tool in families.generate(family, args.family_size, args.family_seed)
+    )
+
+
 def configuration(args: argparse.Namespace) -> dict[str, Any]:
     """The run's configuration, validated; stored as ``config.json`` (versions included)."""
     import_modules(args.imports)
+    replacements = replacement_tools(args)
     for task in args.tasks:
         check_choice("task", task, tasks.names())
-    for tool in (*args.sources, *args.replacements):
+    for tool in (*args.sources, *replacements):
         tools.get(tool)
         if not FILE_NAME_SAFE.fullmatch(tool):
             raise ValueError(
@@ -189,7 +230,7 @@ def configuration(args: argparse.Namespace) -> dict[str, Any]:
         "randomize": args.randomize,
         "tasks": list(args.tasks),
         "sources": list(args.sources),
-        "replacements": list(args.replacements),
+        "replacements": list(replacements),
         "imports": list(args.imports),
         "versions": {
             "tooltransfer_env": metadata.version("tooltransfer_env"),
@@ -223,7 +264,7 @@ def _run(args: argparse.Namespace, config: dict[str, Any]) -> Path:
         args.protocol,
         tuple(args.tasks),
         tuple(args.sources),
-        tuple(args.replacements),
+        tuple(config["replacements"]),
         tuple(args.learners),
         tuple(config["seeds"]),
     )

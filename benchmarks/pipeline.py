@@ -43,6 +43,7 @@ from tooltransfer_env.envs.tool_transfer import ToolTransferEnv
 from tooltransfer_env.learners import to_jsonable
 from tooltransfer_env.oracle import CorrectionOracle
 from tooltransfer_env.plan import Plan
+from tooltransfer_env.tools.families import register_named
 from tooltransfer_env.tools.ground_truth import tooltip_similar, true_transform
 
 GROUND_TRUTH = "ground-truth"
@@ -221,6 +222,7 @@ def run_unit(job: UnitJob) -> Iterator[Event]:
     count keeps floating-point sums in the same order on every backend and machine size.
     """
     import_modules(job.imports)
+    register_named((job.unit.source_tool, job.unit.replacement_tool))  # generated tools
     with threadpool_limits(limits=1):
         yield from _run_unit(job)
 

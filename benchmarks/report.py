@@ -4,6 +4,10 @@ Reads the records of ``cells.jsonl`` and writes ``report.md``, ``report.csv`` an
 into the results directory.  A failed cell (its learner raised, hung or returned no
 transform) counts as performance 0 and is listed in the report.  A cell is counted once: a
 record whose key was seen before is dropped (the first one counts), and the report says so.
+
+Every mean carries a bootstrap 95 % interval (:mod:`~tooltransfer_env.benchmarks.intervals`):
+over the cells of the entry for the built-in replacement tools (the paper's tables), over the
+generated tools for the extended protocol's family tables.
 """
 
 from __future__ import annotations
@@ -15,6 +19,10 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from tooltransfer_env.benchmarks import intervals
+from tooltransfer_env.benchmarks.intervals import Interval, bootstrap_mean
+from tooltransfer_env.tools.families import Member, family_of
 
 THRESHOLDS = (0.95, 0.85, 0.75, 0.65, 0.55, 0.45)
 """Performance thresholds of the paper's Fig. 8 (fraction of maximum performance)."""
@@ -79,6 +87,44 @@ def _ordered(values: Sequence[str], preferred: Sequence[str]) -> list[str]:
     return [v for v in preferred if v in values] + sorted(set(values) - set(preferred))
 
 
+def generated(record: dict[str, Any]) -> bool:
+    """Whether the record's replacement tool is a generated family member (extended protocol)."""
+    return Member.parse(record["replacement_tool"]) is not None
+
+
+def interval(values: Sequence[float], clusters: Sequence[str] | None = None) -> Interval:
+    """The report's bootstrap interval of a mean (its own seeded generator: order-free)."""
+    return bootstrap_mean(values, np.random.default_rng(intervals.SEED), clusters)
+
+
+def interval_table(records: list[dict[str, Any]], subset: str) -> dict[str, dict[str, Interval]]:
+    """``{replacement: {learner: Interval}}`` over a subset's records, resampling cells."""
+    keep = SUBSETS[subset][1]
+    groups: dict[tuple[str, str], list[float]] = defaultdict(list)
+    for record in unique_cells(records)[0]:
+        if keep(record):
+            groups[(record["replacement_tool"], record["learner"])].append(performance(record))
+    table: dict[str, dict[str, Interval]] = defaultdict(dict)
+    for (tool, learner), values in groups.items():
+        table[tool][learner] = interval(values)
+    return table
+
+
+def family_table(records: list[dict[str, Any]], within: bool) -> dict[str, dict[str, Interval]]:
+    """``{family or "all": {learner: Interval}}`` over generated tools, resampling the tools."""
+    groups: dict[tuple[str, str], list[tuple[float, str]]] = defaultdict(list)
+    for record in unique_cells(records)[0]:
+        if generated(record) and record["within"] == within:
+            tool = record["replacement_tool"]
+            for family in (family_of(tool), "all"):
+                groups[(family, record["learner"])].append((performance(record), tool))
+    table: dict[str, dict[str, Interval]] = defaultdict(dict)
+    for (family, learner), pairs in groups.items():
+        values, tools = zip(*pairs, strict=True)
+        table[family][learner] = interval(values, tools)
+    return table
+
+
 def mean_table(records: list[dict[str, Any]], subset: str) -> dict[str, dict[str, tuple]]:
     """``{replacement: {learner: (mean, n)}}`` over the records of a subset."""
     keep = SUBSETS[subset][1]
@@ -109,12 +155,63 @@ def _fmt(value: float | None) -> str:
     return "–" if value is None else f"{value:.3f}"
 
 
+def extended_markdown(records: list[dict[str, Any]]) -> list[str]:
+    """The extended protocol's section: per family and learner, mean and interval."""
+    chosen = [r for r in records if generated(r)]
+    if not chosen:
+        return []
+    learners = _ordered({r["learner"] for r in chosen}, [*PAPER_LEARNERS, "rigid-offset"])
+    tools_of: dict[str, set[str]] = defaultdict(set)
+    for record in chosen:
+        tools_of[family_of(record["replacement_tool"])].add(record["replacement_tool"])
+    lines = [
+        "## Extended protocol: built-in sources to generated tools",
+        "",
+        f"Mean performance [bootstrap {intervals.LEVEL:.0%} interval, resampling the generated "
+        f"tools, each with all its cells; {intervals.RESAMPLES} draws, seed {intervals.SEED}].",
+        "",
+    ]
+    for within in (True, False):
+        table = family_table(chosen, within)
+        if not table:
+            continue
+        lines += [
+            f"### {'Within' if within else 'Across'}-task",
+            "",
+            "| Family | " + " | ".join(learners) + " |",
+            "|---" * (len(learners) + 1) + "|",
+        ]
+        for family in [*sorted(tools_of), "all"]:
+            row = table.get(family, {})
+            count = max((i.n for i in row.values()), default=0)
+            tools = (
+                sum(len(t) for t in tools_of.values()) if family == "all" else len(tools_of[family])
+            )
+            cells = [str(row[learner]) if learner in row else "–" for learner in learners]
+            lines.append(f"| {family} ({tools} tools, n={count}) | " + " | ".join(cells) + " |")
+        lines.append("")
+    return lines
+
+
 def markdown_report(records: list[dict[str, Any]], title: str = "Benchmark report") -> str:
-    """The report as Markdown: Fig. 10 a/b/c mean tables and the Fig. 8 threshold table."""
+    """The report as Markdown: Fig. 10 a/b/c mean tables and the Fig. 8 threshold table.
+
+    Generated replacement tools get the extended protocol's family tables instead.
+    """
     records, duplicates = unique_cells(records)
+    extended = extended_markdown(records)
+    failed = [r for r in records if r.get("status") != "ok"]
+    builtin = [r for r in records if not generated(r)]
     learners = _ordered({r["learner"] for r in records}, [*PAPER_LEARNERS, "rigid-offset"])
-    tools = _ordered({r["replacement_tool"] for r in records}, list(PAPER_TOOLS))
-    lines = [f"# {title}", "", "Each cell: ours (paper). Performance is normalized to 0..1.", ""]
+    tools = _ordered({r["replacement_tool"] for r in builtin}, list(PAPER_TOOLS))
+    lines = [
+        f"# {title}",
+        "",
+        f"Each cell: ours [bootstrap {intervals.LEVEL:.0%} interval, resampling the entry's cells; "
+        f"{intervals.RESAMPLES} draws, seed {intervals.SEED}] (paper). Performance is "
+        "normalized to 0..1.",
+        "",
+    ]
     teachers = sorted({str(r["teacher"]) for r in records if r.get("teacher")})
     if teachers:
         lines += [f"Corrections by the teacher {', '.join(f'`{t}`' for t in teachers)}.", ""]
@@ -126,7 +223,7 @@ def markdown_report(records: list[dict[str, Any]], title: str = "Benchmark repor
             "",
         ]
     for subset, (heading, _) in SUBSETS.items():
-        table = mean_table(records, subset)
+        table = interval_table(builtin, subset)
         if not table:
             continue
         lines += [f"## {heading}", "", "| Replacement | " + " | ".join(learners) + " |"]
@@ -134,14 +231,16 @@ def markdown_report(records: list[dict[str, Any]], title: str = "Benchmark repor
         for tool in tools:
             row = []
             for learner in learners:
-                mean, _ = table.get(tool, {}).get(learner, (None, 0))
+                entry = table.get(tool, {}).get(learner)
                 paper = PAPER_MEANS[subset].get(tool, {}).get(learner)
-                text = _fmt(mean) + (f" ({paper:.3f})" if paper is not None else "")
+                text = ("–" if entry is None else str(entry)) + (
+                    f" ({paper:.3f})" if paper is not None else ""
+                )
                 row.append(text)
-            count = max((n for _, n in table.get(tool, {}).values()), default=0)
+            count = max((i.n for i in table.get(tool, {}).values()), default=0)
             lines.append(f"| {tool} (n={count}) | " + " | ".join(row) + " |")
         lines.append("")
-    shares = threshold_shares(records)
+    shares = threshold_shares(builtin)
     if shares:
         lines += ["## Fig. 8: share of within-task cells at ≥ threshold of max performance", ""]
         lines.append("| Learner | " + " | ".join(f"{t:.0%}" for t in THRESHOLDS) + " |")
@@ -156,7 +255,7 @@ def markdown_report(records: list[dict[str, Any]], title: str = "Benchmark repor
             ]
             lines.append(f"| {learner} | " + " | ".join(cells) + " |")
         lines.append("")
-    failed = [r for r in records if r.get("status") != "ok"]
+    lines += extended
     if failed:
         lines += [f"## Failed cells ({len(failed)})", ""]
         lines += [f"- `{r['key']}`: {r.get('error', '')}" for r in failed]
@@ -180,16 +279,84 @@ def markdown_report(records: list[dict[str, Any]], title: str = "Benchmark repor
     return "\n".join(lines)
 
 
+CSV_COLUMNS = (
+    "subset",
+    "replacement_tool",
+    "learner",
+    "mean_performance",
+    "ci_low",
+    "ci_high",
+    "n",
+    "resampled",
+    "paper",
+)
+
+
 def write_csv(records: list[dict[str, Any]], path: Path) -> None:
-    """Mean tables in long form: subset, replacement, learner, mean, n, paper."""
+    """Mean tables in long form: subset, replacement (or family), learner, mean, interval, n.
+
+    The extended protocol's rows have subset ``extended-within`` / ``extended-across`` and a
+    family (or ``all``) in the replacement column.
+    """
+    builtin = [r for r in records if not generated(r)]
     with open(path, "w", newline="") as handle:
         writer = csv.writer(handle)
-        writer.writerow(["subset", "replacement_tool", "learner", "mean_performance", "n", "paper"])
-        for subset in SUBSETS:
-            for tool, row in sorted(mean_table(records, subset).items()):
-                for learner, (mean, n) in sorted(row.items()):
-                    paper = PAPER_MEANS[subset].get(tool, {}).get(learner)
-                    writer.writerow([subset, tool, learner, f"{mean:.4f}", n, paper or ""])
+        writer.writerow(CSV_COLUMNS)
+        tables = [(subset, interval_table(builtin, subset), "cells") for subset in SUBSETS]
+        tables += [
+            (f"extended-{'within' if within else 'across'}", family_table(records, within), "tools")
+            for within in (True, False)
+        ]
+        for subset, table, resampled in tables:
+            for tool, row in sorted(table.items()):
+                for learner, entry in sorted(row.items()):
+                    paper = PAPER_MEANS.get(subset, {}).get(tool, {}).get(learner)
+                    numbers = (f"{entry.mean:.4f}", f"{entry.low:.4f}", f"{entry.high:.4f}")
+                    writer.writerow(
+                        [subset, tool, learner, *numbers, entry.n, resampled, paper or ""]
+                    )
+
+
+def plot_family_distributions(records: list[dict[str, Any]], path: Path) -> None:
+    """Extended protocol: per family, each learner's performance over the generated tools.
+
+    One box per learner (cells), with each tool's mean as a dot: the spread within a family.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    chosen = [r for r in records if generated(r)]
+    learners = _ordered({r["learner"] for r in chosen}, [*PAPER_LEARNERS, "rigid-offset"])
+    family_names = sorted({family_of(r["replacement_tool"]) for r in chosen})
+    figure, axes = plt.subplots(
+        2, len(family_names), figsize=(3.6 * len(family_names), 6.4), squeeze=False
+    )
+    for row, within in enumerate((True, False)):
+        for ax, family in zip(axes[row], family_names, strict=True):
+            cells = [
+                r
+                for r in chosen
+                if r["within"] == within and family_of(r["replacement_tool"]) == family
+            ]
+            data = [[performance(r) for r in cells if r["learner"] == lr] for lr in learners]
+            ax.boxplot(data, widths=0.6)
+            for position, learner in enumerate(learners, start=1):
+                per_tool: dict[str, list[float]] = defaultdict(list)
+                for r in cells:
+                    if r["learner"] == learner:
+                        per_tool[r["replacement_tool"]].append(performance(r))
+                means = [np.mean(v) for v in per_tool.values()]
+                ax.plot([position] * len(means), means, "o", ms=4, alpha=0.7, color="C1")
+            ax.set_xticks(range(1, len(learners) + 1), learners, rotation=45, fontsize=7)
+            ax.set_ylim(-0.05, 1.05)
+            ax.set_title(f"{family}: {'within' if within else 'across'}-task", fontsize=9)
+    axes[0][0].set_ylabel("normalized performance")
+    axes[1][0].set_ylabel("normalized performance")
+    figure.tight_layout()
+    figure.savefig(path, dpi=110)
+    plt.close(figure)
 
 
 def plot_distributions(records: list[dict[str, Any]], path: Path, within: bool) -> None:
@@ -263,9 +430,12 @@ def write_report(records: list[dict[str, Any]], directory: Path) -> Path:
     markdown.write_text(markdown_report(records))
     records, _ = unique_cells(records)
     write_csv(records, directory / "report.csv")
+    builtin = [r for r in records if not generated(r)]
     for within, name in ((True, "within_distribution.png"), (False, "across_distribution.png")):
-        if any(r["within"] == within for r in records):
-            plot_distributions(records, directory / name, within)
+        if any(r["within"] == within for r in builtin):
+            plot_distributions(builtin, directory / name, within)
+    if len(builtin) < len(records):
+        plot_family_distributions(records, directory / "family_distribution.png")
     if any(r.get("transform_error_mm") is not None for r in records):
         plot_transform_error(records, directory / "transform_error.png")
     return markdown
