@@ -14,7 +14,7 @@ For each member of each family (default: every family, 20 members, seed 0):
 It prints a table of pass counts per family, with the generation time per tool uncached
 (design, CoACD, files) and cached (design and content hash, then reading the folder).  The
 cache is a fresh temporary folder unless ``--cache`` names one.  Each member's outcome is
-appended to ``--out`` (JSON lines) as it is made.
+appended to ``--out`` (JSON lines) as it is made; a rerun skips the members recorded there.
 """
 
 from __future__ import annotations
@@ -37,7 +37,7 @@ from tooltransfer_env.demos import demonstrate, execute_plan, task_model
 from tooltransfer_env.envs.tool_transfer import ToolTransferEnv
 from tooltransfer_env.tools import families, registry
 from tooltransfer_env.tools.asset_check import check_tool
-from tooltransfer_env.tools.metadata import load_tool
+from tooltransfer_env.tools.metadata import load_tool, read_metadata
 from tooltransfer_env.tools.tool import MAX_HANDLE_WIDTH, TASKS
 
 HOLD_SECONDS = 10.0
@@ -108,14 +108,19 @@ def check_member(member: families.Member) -> MemberCheck:
     """Generate ``member`` (timing it uncached, then cached) and run every check on it."""
     start = time.perf_counter()
     design = families.member_design(member)
-    folder = families.tool_folder(design)
+    try:
+        folder = families.tool_folder(design)
+    except ValueError as error:  # CoACD found no pieces that match the volume
+        return MemberCheck(member.name, member.family, False, (str(error),), False, (), {}, 0, 0)
     uncached = time.perf_counter() - start
     start = time.perf_counter()
     folder = families.tool_folder(families.member_design(member))
     tool = load_tool(folder)
     cached = time.perf_counter() - start
     registry.register(tool)
-    result = check_tool(design, folder)
+    # The tool checks, against the design at the CoACD threshold that made the pieces.
+    threshold = read_metadata(folder)["generation"]["coacd_threshold"]
+    result = check_tool(dataclasses.replace(design, coacd_threshold=threshold), folder)
     tool_problems = list(result.violations)
     if not 0.0 < tool.handle_width <= MAX_HANDLE_WIDTH or tool.mass <= 0:
         tool_problems.append(f"mass {tool.mass} kg, handle width {tool.handle_width} m")
@@ -157,6 +162,10 @@ def table(checks: Sequence[MemberCheck]) -> str:
     return "\n".join(lines)
 
 
+def _lines(path: Path) -> list[str]:
+    return [line for line in path.read_text().splitlines() if line] if path.exists() else []
+
+
 def main(argv: Sequence[str] | None = None) -> None:
     """Command-line entry point."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -174,16 +183,20 @@ def main(argv: Sequence[str] | None = None) -> None:
         for family in args.families
         for index in range(args.size)
     ]
-    checks = []
+    checks = [MemberCheck(**json.loads(line)) for line in _lines(args.out)]
+    done = {check.name for check in checks}
     with open(args.out, "a") as out:
-        for member in tqdm(members, unit="tool", file=sys.stderr):
+        for member in tqdm(
+            [m for m in members if m.name not in done], unit="tool", file=sys.stderr
+        ):
             check = check_member(member)
             checks.append(check)
             out.write(json.dumps(dataclasses.asdict(check)) + "\n")
             out.flush()
             if not check.passed:
                 print(f"{member.name}: {check}", file=sys.stderr)
-    print(table(checks))
+    wanted = {m.name for m in members}
+    print(table([check for check in checks if check.name in wanted]))
 
 
 if __name__ == "__main__":

@@ -47,6 +47,12 @@ from tooltransfer_env.validation import check_choice
 
 CACHE_FORMAT = 1
 """Bumped when the folder layout changes, so older folders are not reused."""
+FINER_THRESHOLDS = (0.5, 0.25)
+"""CoACD retries at these fractions of the design's threshold when the pieces miss the volume.
+
+A family member's shape differs from its design's centre, so the centre's threshold may leave
+a concavity filled (a mug's cavity); finer thresholds cut it, as for user meshes.
+"""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -243,7 +249,17 @@ def tool_folder(design: ToolDesign) -> Path:
         return folder
     folder.parent.mkdir(parents=True, exist_ok=True)
     staging = Path(tempfile.mkdtemp(dir=folder.parent, prefix=".staging-"))
-    generate_tool(design, staging)
+    thresholds = [design.coacd_threshold * f for f in (1.0, *FINER_THRESHOLDS)]
+    errors = []
+    for threshold in thresholds:
+        try:
+            generate_tool(dataclasses.replace(design, coacd_threshold=threshold), staging)
+            break
+        except ValueError as error:  # the pieces' union missed the volume: cut finer
+            errors.append(str(error))
+    else:
+        shutil.rmtree(staging, ignore_errors=True)
+        raise ValueError(f"{design.name}: collision check failed: " + "; ".join(errors))
     try:
         (staging / design.name).rename(folder)
     except OSError:  # another process built the same member first; keep theirs
