@@ -187,7 +187,7 @@ def replacement_tools(args: argparse.Namespace) -> tuple[str, ...]:
             f"{args.family_seed}"
         )
     for family in args.families:
-        check_choice("family", family, families.FAMILIES)
+        families.check_family(family)
     return tuple(
         tool.name
         for family in args.families

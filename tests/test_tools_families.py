@@ -53,7 +53,7 @@ def test_members_are_seeded_named_and_inside_their_spans():
     assert Member.parse("scrub-brush.s12.4") == Member("scrub-brush", 12, 4)
     assert Member.parse("mug") is None and Member.parse("teapot.s0.1") is None
     assert families.family_of("mug.s0.2") == "mug" and families.family_of("mug") == "mug"
-    with pytest.raises(ValueError, match=r"valid.*wooden-spoon"):
+    with pytest.raises(ValueError, match="valid families: paintbrush, hammer"):
         families.generate("teapot", 2, seed=0)
 
 

@@ -43,7 +43,6 @@ from tooltransfer_env.tools.generate import generate_tool
 from tooltransfer_env.tools.metadata import METADATA_FILE, load_tool
 from tooltransfer_env.tools.tool import TASKS, Tool
 from tooltransfer_env.tools.user import cache_dir
-from tooltransfer_env.validation import check_choice
 
 CACHE_FORMAT = 1
 """Bumped when the folder layout changes, so older folders are not reused."""
@@ -275,9 +274,16 @@ def member_tool(member: Member) -> Tool:
     return registry.register(load_tool(tool_folder(member_design(member))))
 
 
+def check_family(name: str) -> str:
+    """``name`` if it is a family's; else ``ValueError`` listing the families."""
+    if name not in FAMILIES:
+        raise ValueError(f"unknown tool family {name!r}; valid families: {', '.join(FAMILIES)}")
+    return name
+
+
 def generate(name: str, n: int, seed: int) -> list[Tool]:
     """Members ``0 .. n-1`` of family ``name`` under ``seed``, registered under their names."""
-    check_choice("family", name, FAMILIES)
+    check_family(name)
     if n < 0 or seed < 0:
         raise ValueError(f"n and seed must be >= 0; got n={n}, seed={seed}")
     members = [Member(name, seed, index) for index in range(n)]

@@ -20,6 +20,7 @@ from matplotlib.figure import Figure
 from tooltransfer_env import assets, geometry
 from tooltransfer_env.robot.names import FLANGE_BODY, HOME_KEY, TCP_SITE
 from tooltransfer_env.tools.attach import attach_tool, close_fingers, tool_body_name
+from tooltransfer_env.tools.families import register_named
 from tooltransfer_env.tools.registry import get, names
 from tooltransfer_env.tools.tool import Tool
 
@@ -209,6 +210,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument("output", type=Path, help="PNG file to write, e.g. docs/tools.png")
     parser.add_argument("--tools", nargs="*", default=None, help="tools to draw (default: all)")
     args = parser.parse_args(argv)
+    register_named(args.tools or ())  # family members (e.g. mug.s0.3) are built from their names
     print(picture(args.output, args.tools))
 
 
