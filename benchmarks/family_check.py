@@ -178,10 +178,11 @@ def main(argv: Sequence[str] | None = None) -> None:
     cache = args.cache or Path(tempfile.mkdtemp(prefix="tooltransfer-family-check-"))
     os.environ["TOOLTRANSFER_CACHE"] = str(cache)
     args.out.parent.mkdir(parents=True, exist_ok=True)
+    # Index by index across the families, so a run cut short leaves every family sampled.
     members = [
         families.Member(family, args.seed, index)
-        for family in args.families
         for index in range(args.size)
+        for family in args.families
     ]
     checks = [MemberCheck(**json.loads(line)) for line in _lines(args.out)]
     done = {check.name for check in checks}
