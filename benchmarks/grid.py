@@ -181,6 +181,12 @@ def replacement_tools(args: argparse.Namespace) -> tuple[str, ...]:
     """``--replacements``, or for the extended protocol the generated tools (registered here)."""
     if args.protocol != "extended":
         return tuple(args.replacements)
+    if tuple(args.replacements) != tools.REPLACEMENT_TOOLS:
+        raise ValueError(
+            "--replacements does not apply to --protocol extended, which generates its "
+            f"replacements; choose their families with --families (valid: "
+            f"{', '.join(families.FAMILIES)})"
+        )
     if args.family_size < 1 or args.family_seed < 0:
         raise ValueError(
             f"--family-size must be >= 1 and --family-seed >= 0; got {args.family_size}, "
