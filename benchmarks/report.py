@@ -188,7 +188,8 @@ def extended_markdown(records: list[dict[str, Any]]) -> list[str]:
                 sum(len(t) for t in tools_of.values()) if family == "all" else len(tools_of[family])
             )
             cells = [str(row[learner]) if learner in row else "–" for learner in learners]
-            lines.append(f"| {family} ({tools} tools, n={count}) | " + " | ".join(cells) + " |")
+            plural = "tool" if tools == 1 else "tools"
+            lines.append(f"| {family} ({tools} {plural}, n={count}) | " + " | ".join(cells) + " |")
         lines.append("")
     return lines
 

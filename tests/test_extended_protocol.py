@@ -97,7 +97,7 @@ def test_extended_grid_transfers_to_generated_tools(tmp_path, monkeypatch):
     assert len(records) == 2 * 2  # 2 correction tasks × 2 demo tasks (within and across)
     assert {r["replacement_tool"] for r in records} == {"ruler.s0.0"}
     assert all(r["status"] == "ok" for r in records)
-    assert "| ruler (1 tools, n=2) |" in (tmp_path / "out" / "report.md").read_text()
+    assert "| ruler (1 tool, n=2) |" in (tmp_path / "out" / "report.md").read_text()
     with pytest.raises(ValueError, match="choose their families with --families"):
         grid.replacement_tools(grid.parse_args(["--protocol", "extended", "--replacements", "mug"]))
     with pytest.raises(ValueError, match="valid families: paintbrush"):
