@@ -171,9 +171,18 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--families", nargs="*", default=list(families.FAMILIES))
     parser.add_argument("--size", type=int, default=20, help="members per family (default 20)")
+    parser.add_argument(
+        "--first",
+        type=int,
+        default=0,
+        help="first member index (a second process can start higher)",
+    )
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--cache", type=Path, default=None, help="cache folder (default: fresh)")
     parser.add_argument("--out", type=Path, default=Path("results/family_check.jsonl"))
+    parser.add_argument(
+        "--table", action="store_true", help="print the table of the members in --out; no checks"
+    )
     args = parser.parse_args(argv)
     cache = args.cache or Path(tempfile.mkdtemp(prefix="tooltransfer-family-check-"))
     os.environ["TOOLTRANSFER_CACHE"] = str(cache)
@@ -181,11 +190,13 @@ def main(argv: Sequence[str] | None = None) -> None:
     # Index by index across the families, so a run cut short leaves every family sampled.
     members = [
         families.Member(family, args.seed, index)
-        for index in range(args.size)
+        for index in range(args.first, args.size)
         for family in args.families
     ]
     checks = [MemberCheck(**json.loads(line)) for line in _lines(args.out)]
     done = {check.name for check in checks}
+    if args.table:
+        members = [m for m in members if m.name in done]
     with open(args.out, "a") as out:
         for member in tqdm(
             [m for m in members if m.name not in done], unit="tool", file=sys.stderr
@@ -196,8 +207,11 @@ def main(argv: Sequence[str] | None = None) -> None:
             out.flush()
             if not check.passed:
                 print(f"{member.name}: {check}", file=sys.stderr)
-    wanted = {m.name for m in members}
-    print(table([check for check in checks if check.name in wanted]))
+    wanted = {m.name: None for m in members}
+    for check in checks:  # the first record of each member (two processes may overlap)
+        if check.name in wanted and wanted[check.name] is None:
+            wanted[check.name] = check
+    print(table([check for check in wanted.values() if check is not None]))
 
 
 if __name__ == "__main__":
