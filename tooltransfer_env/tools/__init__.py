@@ -2,7 +2,8 @@
 
 The five built-in tools are read from ``models/tools/<name>/`` (generated offline by
 ``python -m tooltransfer_env.tools.generate`` and committed).  Frame conventions (tool frame,
-grasp, tooltips) are in :mod:`tooltransfer_env.tools.frames`.
+grasp, tooltips) are in :mod:`tooltransfer_env.tools.frames`.  Populations of generated tools
+around each design: :mod:`tooltransfer_env.tools.families`.
 
 >>> from tooltransfer_env import tools
 >>> tools.get("hammer").tooltip_in_tcp("hook")  # the claw tip in the TCP frame  # doctest: +SKIP
