@@ -37,7 +37,7 @@ from tooltransfer_env.demos import demonstrate, execute_plan, task_model
 from tooltransfer_env.envs.tool_transfer import ToolTransferEnv
 from tooltransfer_env.tools import families, registry
 from tooltransfer_env.tools.asset_check import check_tool
-from tooltransfer_env.tools.metadata import load_tool, read_metadata
+from tooltransfer_env.tools.metadata import load_tool
 from tooltransfer_env.tools.tool import MAX_HANDLE_WIDTH, TASKS
 
 HOLD_SECONDS = 10.0
@@ -118,9 +118,7 @@ def check_member(member: families.Member) -> MemberCheck:
     tool = load_tool(folder)
     cached = time.perf_counter() - start
     registry.register(tool)
-    # The tool checks, against the design at the CoACD threshold that made the pieces.
-    threshold = read_metadata(folder)["generation"]["coacd_threshold"]
-    result = check_tool(dataclasses.replace(design, coacd_threshold=threshold), folder)
+    result = check_tool(families.as_generated(design, folder), folder)
     tool_problems = list(result.violations)
     if not 0.0 < tool.handle_width <= MAX_HANDLE_WIDTH or tool.mass <= 0:
         tool_problems.append(f"mass {tool.mass} kg, handle width {tool.handle_width} m")

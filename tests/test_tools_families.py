@@ -14,7 +14,6 @@ from tooltransfer_env.robot.names import HOME_KEY, TCP_SITE
 from tooltransfer_env.tools import designs, families
 from tooltransfer_env.tools.asset_check import check_tool
 from tooltransfer_env.tools.families import FAMILIES, Member
-from tooltransfer_env.tools.metadata import read_metadata
 from tooltransfer_env.tools.tool import same_tool
 
 
@@ -103,11 +102,8 @@ def test_a_member_of_every_family_passes_the_tool_checks(name):
     member = Member(name, 0, 1)
     design = families.member_design(member)
     tool = families.member_tool(member)
-    used = read_metadata(tool.visual_mesh.parent)["generation"]["coacd_threshold"]
-    result = check_tool(
-        designs.ToolDesign(**{**vars(design), "coacd_threshold": used}),
-        tool.visual_mesh.parent,
-    )
+    folder = tool.visual_mesh.parent
+    result = check_tool(families.as_generated(design, folder), folder)
     assert result.passed, result.report()
     assert same_tool(tool, families.member_tool(member))
 

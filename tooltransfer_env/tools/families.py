@@ -40,17 +40,19 @@ from tooltransfer_env.tools import designs, meshes, registry
 from tooltransfer_env.tools.asset_check import installed_versions
 from tooltransfer_env.tools.designs import ToolDesign
 from tooltransfer_env.tools.generate import generate_tool
-from tooltransfer_env.tools.metadata import METADATA_FILE, load_tool
+from tooltransfer_env.tools.metadata import METADATA_FILE, load_tool, read_metadata
 from tooltransfer_env.tools.tool import TASKS, Tool
 from tooltransfer_env.tools.user import cache_dir
 
 CACHE_FORMAT = 1
 """Bumped when the folder layout changes, so older folders are not reused."""
-FINER_THRESHOLDS = (0.5, 0.25)
-"""CoACD retries at these fractions of the design's threshold when the pieces miss the volume.
+COACD_RETRIES = ((0.5, 1), (0.5, 2), (0.25, 2))
+"""CoACD retries (fraction of the design's threshold, multiple of its piece budget) when the
+pieces miss the volume.
 
-A family member's shape differs from its design's centre, so the centre's threshold may leave
-a concavity filled (a mug's cavity); finer thresholds cut it, as for user meshes.
+A member's shape differs from its design's centre, so the centre's settings may leave a
+concavity filled: a wide mug's cavity needs a finer cut and, merged down to the centre's 20
+pieces, still fills (union 1.19 of the volume); more pieces keep it open.
 """
 
 
@@ -248,11 +250,15 @@ def tool_folder(design: ToolDesign) -> Path:
         return folder
     folder.parent.mkdir(parents=True, exist_ok=True)
     staging = Path(tempfile.mkdtemp(dir=folder.parent, prefix=".staging-"))
-    thresholds = [design.coacd_threshold * f for f in (1.0, *FINER_THRESHOLDS)]
     errors = []
-    for threshold in thresholds:
+    for fraction, budget in ((1.0, 1), *COACD_RETRIES):
+        settings = dataclasses.replace(
+            design,
+            coacd_threshold=design.coacd_threshold * fraction,
+            coacd_max_pieces=design.coacd_max_pieces * budget,
+        )
         try:
-            generate_tool(dataclasses.replace(design, coacd_threshold=threshold), staging)
+            generate_tool(settings, staging)
             break
         except ValueError as error:  # the pieces' union missed the volume: cut finer
             errors.append(str(error))
@@ -265,6 +271,16 @@ def tool_folder(design: ToolDesign) -> Path:
         pass
     shutil.rmtree(staging, ignore_errors=True)
     return folder
+
+
+def as_generated(design: ToolDesign, folder: Path) -> ToolDesign:
+    """``design`` with the CoACD settings that made ``folder`` (after any retry), to check it."""
+    generation = read_metadata(folder)["generation"]
+    return dataclasses.replace(
+        design,
+        coacd_threshold=generation["coacd_threshold"],
+        coacd_max_pieces=generation["coacd_max_pieces"],
+    )
 
 
 def member_tool(member: Member) -> Tool:
