@@ -141,7 +141,7 @@ class RayRow:
 def ray_rows(tool_names: Sequence[str] | None = None) -> list[RayRow]:
     """One :class:`RayRow` per built-in tool and task, from the tools' current designs."""
     rows = []
-    for name in tools.names() if tool_names is None else tool_names:
+    for name in tools.BUILTIN_TOOLS if tool_names is None else tool_names:
         for task in synthetic.TASKS:
             tooltip = tools.get(name).tooltip_in_tcp(task)[:3]
             along = float(tooltip @ RAY_AXIS)
@@ -180,7 +180,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     args = parser.parse_args(argv)
     if args.per_cell < 1 or args.seed < 0:
         parser.error(f"--per-cell must be >= 1 and --seed >= 0; got {args.per_cell}, {args.seed}")
-    total = 2 * len(tools.names()) * len(synthetic.TASKS) * args.per_cell
+    total = 2 * len(tools.BUILTIN_TOOLS) * len(synthetic.TASKS) * args.per_cell
     matrices = synthetic.suite(args.seed, args.per_cell)
     results = [evaluate(m) for m in tqdm(matrices, total=total, desc="synthetic suite")]
     print(

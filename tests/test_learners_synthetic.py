@@ -47,6 +47,8 @@ def test_noise_free_corrections_give_the_exact_answer_for_every_tool_and_task():
         if matrix.structure == "orientation":
             assert geo.quat_angle(chosen.r_hat, matrix.true_r_hat) < 1e-6, where
             np.testing.assert_allclose(chosen.t_hat, matrix.true_t_hat, atol=1e-6, err_msg=where)
+        elif chosen.parameters.determined_axes < 3:  # turned about one axis only: c_r on it
+            unfit += 1
         else:
             held = tools.get(matrix.tool).tooltip_in_tcp(matrix.task)[:3]
             np.testing.assert_allclose(
@@ -60,7 +62,7 @@ def test_paper_noise_slice_meets_the_suite_bounds(paper_noise_results):
     """Medians over 30 matrices per structure; the bounds are the noise floor (see README)."""
     orientation = [r for r in paper_noise_results if r.structure == "orientation"]
     tooltip = [r for r in paper_noise_results if r.structure == "tooltip"]
-    assert len(orientation) == len(tooltip) == 2 * len(tools.names()) * len(synthetic.TASKS)
+    assert len(orientation) == len(tooltip) == 2 * len(tools.BUILTIN_TOOLS) * len(synthetic.TASKS)
     rotation_errors = [r.linear_rotation_error for r in orientation]
     translation_errors = [r.linear_translation_error for r in orientation]
     centre_errors = [r.centre_error for r in tooltip if r.centre_error is not None]
@@ -71,7 +73,7 @@ def test_paper_noise_slice_meets_the_suite_bounds(paper_noise_results):
     assert np.mean(picks) >= 0.9
     assert not any(r.uncorrected_in_consensus for r in paper_noise_results)
     table = suite_table(paper_noise_results)
-    assert table.count("\n") == 2 + len(tools.names())  # header, rule, tools, "all"
+    assert table.count("\n") == 2 + len(tools.BUILTIN_TOOLS)  # header, rule, tools, "all"
     assert f"0 of {len(paper_noise_results)} |" in table
 
 
@@ -136,7 +138,7 @@ def test_same_seed_gives_a_byte_identical_transform():
 
 def test_ray_table_measures_each_tooltip_against_the_approach_axis():
     rows = ray_rows()
-    assert len(rows) == len(tools.names()) * len(synthetic.TASKS)
+    assert len(rows) == len(tools.BUILTIN_TOOLS) * len(synthetic.TASKS)
     for row in rows:
         tooltip = np.array(row.tooltip_mm)
         if tooltip[2] > 0:

@@ -168,11 +168,12 @@ def suite(
 ) -> Iterator[SyntheticMatrix]:
     """``per_cell`` matrices of each structure for every (tool, task), seeded by ``seed``.
 
-    Each tool is held in turn; its source tools cycle through the other built-in tools.
+    Each tool (default: the built-in ones, whatever else is registered) is held in turn; its
+    source tools cycle through the other built-in tools.
     """
     rng = np.random.default_rng(seed)
-    names = tuple(tools.names() if tool_names is None else tool_names)
-    others = {name: [other for other in tools.names() if other != name] for name in names}
+    names = tuple(tools.BUILTIN_TOOLS if tool_names is None else tool_names)
+    others = {name: [other for other in tools.BUILTIN_TOOLS if other != name] for name in names}
     for structure in STRUCTURES:
         for tool in names:
             for task in TASKS:
