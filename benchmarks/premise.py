@@ -15,7 +15,6 @@ The tests run the same functions on one seed per cell.
 from __future__ import annotations
 
 import argparse
-import functools
 import itertools
 from concurrent.futures import ProcessPoolExecutor
 
@@ -24,42 +23,28 @@ from threadpoolctl import threadpool_limits
 from tqdm import tqdm
 
 from tooltransfer_env import tools
-from tooltransfer_env.demos import demonstrate, execute_plan, task_model
-from tooltransfer_env.envs.tool_transfer import ToolTransferEnv
-from tooltransfer_env.plan import Plan
+from tooltransfer_env.benchmarks import worker_cache
+from tooltransfer_env.benchmarks.competence import within_task_cells
+from tooltransfer_env.demos import execute_plan
 
 ALL_TOOLS = tools.SOURCE_TOOLS + tools.REPLACEMENT_TOOLS
 """The built-in tools, sources first."""
 
 
-@functools.cache
-def _plan(task: str, tool: str, seed: int) -> Plan:
-    return task_model(demonstrate(task, tool, seed)).plan()
-
-
-@functools.cache
-def _env(task: str, tool: str) -> ToolTransferEnv:
-    return ToolTransferEnv(task, tool, control_mode="ee_pose")
-
-
 def performance(task: str, planned_with: str, executed_with: str, seed: int) -> float:
     """Performance of ``planned_with``'s DMP plan for ``task``, executed with ``executed_with``.
 
-    Plans and envs are cached per process, so a table reuses them across its cells.
+    Plans and envs come from the grid workers' caches, so a table reuses them across its cells.
     """
     with threadpool_limits(limits=1):
-        plan = _plan(task, planned_with, seed)
-        return float(execute_plan(_env(task, executed_with), plan, seed)["performance"])
+        plan = worker_cache.plan(task, planned_with, seed, True)
+        env = worker_cache.env(task, executed_with, True)
+        return float(execute_plan(env, plan, seed)["performance"])
 
 
 def own_tool_cells() -> list[tuple[str, str, str]]:
     """(task, tool, tool) for every task and built-in tool."""
     return [(task, tool, tool) for task in tools.TASKS for tool in ALL_TOOLS]
-
-
-def untransformed_cells() -> list[tuple[str, str, str]]:
-    """(task, source tool, replacement tool): the 18 within-task cells."""
-    return list(itertools.product(tools.TASKS, tools.SOURCE_TOOLS, tools.REPLACEMENT_TOOLS))
 
 
 def _table(header: list[str], rows: list[list[str]]) -> str:
@@ -118,7 +103,7 @@ def main(argv: list[str] | None = None) -> None:
     print(f"Own tool: its DMP plan executed with it, mean over seeds {args.seeds}\n")
     print(own_tool_table(measure(own_tool_cells(), seeds, args.workers)))
     print(f"\nUntransformed: the source plan executed with the replacement, seeds {args.seeds}\n")
-    print(untransformed_table(measure(untransformed_cells(), seeds, args.workers)))
+    print(untransformed_table(measure(within_task_cells(), seeds, args.workers)))
 
 
 if __name__ == "__main__":

@@ -9,7 +9,7 @@ import pytest
 from tooltransfer_env import geometry as geo
 from tooltransfer_env import scene as scenes
 from tooltransfer_env import tasks, tools
-from tooltransfer_env.benchmarks import premise
+from tooltransfer_env.benchmarks import competence, premise
 from tooltransfer_env.demos import demonstrate, execute_plan, plan_targets, task_model
 from tooltransfer_env.envs import ToolTransferEnv
 from tooltransfer_env.robot.kinematics import pose_by_id
@@ -110,7 +110,7 @@ def test_source_plans_executed_unchanged_with_a_replacement_tool_mostly_fail():
 
     One seed per cell, the seeds 0-4 in turn; ``benchmarks/premise.py`` gives every seed.
     """
-    cells = premise.untransformed_cells()
+    cells = competence.within_task_cells()
     values = np.array([premise.performance(*cell, k % 5) for k, cell in enumerate(cells)])
     assert values.mean() < 0.3
     assert np.mean(values >= 0.85) < 0.25
