@@ -5,6 +5,7 @@ import functools
 import mujoco
 import numpy as np
 import pytest
+from parallel import parallel_map
 
 from tooltransfer_env import geometry as geo
 from tooltransfer_env import scene as scenes
@@ -17,6 +18,11 @@ from tooltransfer_env.robot.tracking import TrackingIK
 
 TOOLS = tools.SOURCE_TOOLS + tools.REPLACEMENT_TOOLS
 PAPER_KEYFRAMES = {"sweep": range(7, 13), "hook": range(10, 12), "hammer": range(7, 8)}
+
+
+def seeds_in_turn(cells: list) -> list[int]:
+    """One seed per cell, 0-4 in turn: every seed is exercised, each cell once."""
+    return [k % 5 for k in range(len(cells))]
 
 
 @functools.cache
@@ -100,7 +106,8 @@ def test_each_tools_own_demonstration_repeats_the_task():
     One seed per (task, tool), the seeds 0-4 in turn; ``benchmarks/premise.py`` gives every seed.
     """
     cells = premise.own_tool_cells()
-    scores = {cell: premise.performance(*cell, k % 5) for k, cell in enumerate(cells)}
+    values = parallel_map(premise.performance, *zip(*cells, strict=True), seeds_in_turn(cells))
+    scores = dict(zip(cells, values, strict=True))
     assert min(scores.values()) >= 0.9, scores
 
 
@@ -111,7 +118,8 @@ def test_source_plans_executed_unchanged_with_a_replacement_tool_mostly_fail():
     One seed per cell, the seeds 0-4 in turn; ``benchmarks/premise.py`` gives every seed.
     """
     cells = competence.within_task_cells()
-    values = np.array([premise.performance(*cell, k % 5) for k, cell in enumerate(cells)])
+    values = parallel_map(premise.performance, *zip(*cells, strict=True), seeds_in_turn(cells))
+    values = np.array(values)
     assert values.mean() < 0.3
     assert np.mean(values >= 0.85) < 0.25
 

@@ -1,12 +1,12 @@
 """The correction oracle: competent perfect teacher, determinism, pictures, bad input."""
 
-import itertools
-
 import numpy as np
 import pytest
+from parallel import parallel_map
 
 from tooltransfer_env import geometry as geo
 from tooltransfer_env import tools
+from tooltransfer_env.benchmarks.competence import within_task_cells
 from tooltransfer_env.competence import competence
 from tooltransfer_env.correction_plot import correction_field, plot_corrections
 from tooltransfer_env.corrections import CorrectionMatrix
@@ -36,16 +36,20 @@ def oracle_for(
     return CorrectionOracle(env, source, teacher)
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize("task", tools.TASKS)
-@pytest.mark.parametrize("source", tools.SOURCE_TOOLS)
-@pytest.mark.parametrize("replacement", tools.REPLACEMENT_TOOLS)
-def test_perfect_teacher_is_competent(task, source, replacement):
+def perfect_teacher_performance(task: str, source: str, replacement: str) -> float:
+    """The performance of the plan through every pose the perfect teacher gave (seed 0)."""
     oracle = oracle_for(task, replacement, source, "perfect")
     matrix = oracle.collect(source_plan(task, source), seed=0)
     corrected_plan = TaskModel(matrix.corrected, matrix.keyframe_times, matrix.constraints).plan()
-    result = execute_plan(oracle.env, corrected_plan, seed=0)
-    assert result["performance"] >= 0.85, result
+    return execute_plan(oracle.env, corrected_plan, seed=0)["performance"]
+
+
+@pytest.mark.slow
+def test_perfect_teacher_is_competent_in_every_within_task_cell():
+    cells = within_task_cells()
+    performance = parallel_map(perfect_teacher_performance, *zip(*cells, strict=True))
+    failed = {cell: p for cell, p in zip(cells, performance, strict=True) if p < 0.85}
+    assert not failed, failed
 
 
 @pytest.mark.slow
@@ -176,8 +180,8 @@ def test_the_default_teacher_is_minimal_effort_and_same_seed_gives_the_same_matr
 @pytest.mark.slow
 def test_the_default_teacher_is_competent_in_the_18_within_task_cells():
     """Seed 1 here; ``python -m tooltransfer_env.benchmarks.competence`` runs seeds 0-4."""
-    cells = itertools.product(tools.TASKS, tools.SOURCE_TOOLS, tools.REPLACEMENT_TOOLS)
-    results = [competence(task, source, replacement, seed=1) for task, source, replacement in cells]
+    tasks, sources, replacements = zip(*within_task_cells(), strict=True)
+    results = parallel_map(competence, tasks, sources, replacements, [1] * len(tasks))
     passed = [result for result in results if result.performance >= 0.85]
     assert len(passed) >= 17, [r for r in results if r.performance < 0.85]
 

@@ -73,7 +73,7 @@ def make_multitask_vec(
     """A vector env over differently tasked envs, each ``{"id": ..., **make_kwargs}``.
 
     The common size is the largest state size among the specs (each env is built once here to
-    read it); ``vectorization`` is ``"async"`` (one process per env) or ``"sync"``.
+    read it); ``vectorization`` is ``"async"`` (one spawned process per env) or ``"sync"``.
     """
     if vectorization not in ("async", "sync"):
         raise ValueError(f"unknown vectorization {vectorization!r}; valid: async, sync")
@@ -88,5 +88,8 @@ def make_multitask_vec(
     tasks = tuple(dict.fromkeys(names))
     size = max(sizes)
     functions = [lambda spec=spec: _make(spec, size, tasks) for spec in specs]
-    vector = gym.vector.AsyncVectorEnv if vectorization == "async" else gym.vector.SyncVectorEnv
-    return vector(functions)
+    if vectorization == "sync":
+        return gym.vector.SyncVectorEnv(functions)
+    # Spawned, not forked: the caller may hold threads (a renderer, a server) and forking a
+    # multi-threaded process can deadlock the child (Python 3.12+ warns of it).
+    return gym.vector.AsyncVectorEnv(functions, context="spawn")
