@@ -5,6 +5,7 @@ import os
 import minari
 import numpy as np
 import pytest
+from parallel import parallel_map
 
 from tooltransfer_env import tools
 from tooltransfer_env.benchmarks.export import export_corrections, export_demonstrations, main
@@ -20,7 +21,9 @@ def datasets(tmp_path, monkeypatch):
 @pytest.mark.slow
 def test_the_15_own_tool_demonstrations_reload_and_recover_their_env(datasets):
     pairs = [(task, tool) for task in tools.TASKS for tool in tools.BUILTIN_TOOLS]
-    written = export_demonstrations(datasets, pairs, seeds=[0])
+    halves = [pairs[:8], pairs[8:]]  # two processes writing into one datasets folder
+    first, second = parallel_map(export_demonstrations, [datasets] * 2, halves, [[0]] * 2)
+    written = first + second
     assert len(written) == 15 == len(set(written))
     for dataset_id, (task, tool) in zip(written, pairs, strict=True):
         dataset = minari.load_dataset(dataset_id)
