@@ -15,6 +15,7 @@ import time
 import numpy as np
 import pytest
 import viser
+from websockets.exceptions import ConnectionClosed
 from websockets.sync.client import connect
 
 from tooltransfer_env.apps.teach import (
@@ -80,16 +81,25 @@ class Session:
     def uri(self):
         return f"ws://127.0.0.1:{self.teacher.server.get_port()}"
 
-    def send(self, *frames):
-        """Send frames from a fresh page connection; the server may drop it on bad frames.
+    def send(self, *frames) -> bool:
+        """Send frames from a fresh page connection; whether the server closed it (a drop).
 
         The page introduces itself with its camera first (viser counts a page as connected
-        from then on), as the real page does.
+        from then on), as the real page does.  It then listens for 0.3 s, letting the server
+        handle the frames before the page goes away.
         """
         with connect(self.uri, subprotocols=[f"viser-v{viser.__version__}"]) as page:
             for frame in (CAMERA_MESSAGE, *frames):
                 page.send(frame)
-            time.sleep(0.3)  # let the server handle them before the page goes away
+            deadline = time.monotonic() + 0.3
+            try:
+                while (left := deadline - time.monotonic()) > 0:
+                    page.recv(timeout=left)  # the scene the server sends the page
+            except TimeoutError:
+                pass
+            except ConnectionClosed:
+                return True
+        return False
 
     def close(self):
         self.teacher.close()
@@ -221,8 +231,8 @@ def test_malformed_page_messages_are_rejected_without_harm(session):
     outcome = {}
     for kind, frame in malformed.items():
         before = teacher.rejections
-        session.send(frame)
-        wait_until(lambda b=before: teacher.rejections > b, timeout=3.0)  # handlers run in a pool
+        if not session.send(frame):  # a closed connection: viser dropped it, nothing to wait for
+            wait_until(lambda b=before: teacher.rejections > b, timeout=3.0)  # handlers: a pool
         assert session.error is None and session.thread.is_alive(), kind
         assert teacher._active is not None and teacher._active.index == 1, kind
         np.testing.assert_array_equal(teacher._target, target, err_msg=kind)
