@@ -193,6 +193,7 @@ def test_a_typed_pose_is_normalized():
 
 
 @pytest.mark.slow
+@pytest.mark.filterwarnings("ignore:.*does not match annotation:UserWarning")  # viser, on purpose
 def test_malformed_page_messages_are_rejected_without_harm(session):
     teacher = session.teacher
     session.wait_keyframe(0)
