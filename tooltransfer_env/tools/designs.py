@@ -126,6 +126,22 @@ def _rectangle(centre: np.ndarray, u: np.ndarray, v: np.ndarray, half_u: float, 
     return [centre + su * half_u * u + sv * half_v * v for su in (-1, 1) for sv in (-1, 1)]
 
 
+def _straight_handle_grasp(height: float) -> np.ndarray:
+    """The grasp of a straight handle that runs up +z from the origin, at ``height``.
+
+    Held from the +y side, the fingers closing along x (paintbrush, wooden spoon, ruler).
+    """
+    return grasp_pose([0.0, 0.0, height], approach=[0.0, -1.0, 0.0], closing=[1.0, 0.0, 0.0])
+
+
+def _handle_end() -> np.ndarray:
+    """The tooltip at the bare end of such a handle (the origin), facing -z: it taps.
+
+    On the handle's axis the hand gives no tangent; +x is the width the fingers close across.
+    """
+    return frame_pose([0.0, 0.0, 0.0], [0.0, 0.0, -1.0], [1.0, 0.0, 0.0])
+
+
 def _rotation_x(angle: float) -> np.ndarray:
     c, s = np.cos(angle), np.sin(angle)
     return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
@@ -170,8 +186,7 @@ def paintbrush(
     taper = (half_thick_base - half_thick_tip) / (tip_z - base_z)
     face_y = half_thick_tip + taper * (tip_z - tooltip_z)
     tooltips = {
-        # On the handle's axis the hand gives no tangent: +x is the bristles' wide axis.
-        "butt": frame_pose([0.0, 0.0, 0.0], [0.0, 0.0, -1.0], [1.0, 0.0, 0.0]),
+        "butt": _handle_end(),
         "bristles_near": frame_pose([0.0, face_y, tooltip_z], [0.0, 1.0, taper], [0, 0, 1]),
         "bristles_far": frame_pose([0.0, -face_y, tooltip_z], [0.0, -1.0, taper], [0, 0, 1]),
     }
@@ -180,9 +195,7 @@ def paintbrush(
         description="25 cm flat paintbrush (source tool): bristles hook and sweep, butt hammers",
         role="source",
         parts=parts,
-        grasp=grasp_pose(
-            [0.0, 0.0, grasp_height], approach=[0.0, -1.0, 0.0], closing=[1.0, 0.0, 0.0]
-        ),
+        grasp=_straight_handle_grasp(grasp_height),
         tooltips=tooltips,
         task_tooltips={"hook": "bristles_near", "sweep": "bristles_far", "hammer": "butt"},
         coacd_threshold=0.02,
@@ -453,7 +466,7 @@ def wooden_spoon(
     bowl.apply_translation(bowl_centre)
     parts = (Part(handle, WOOD, "wood"), Part(bowl, WOOD, "wood"))
     semi_axes = np.array([bowl_half_width, bowl_half_thickness, bowl_half_length])
-    tooltips = {"butt": frame_pose([0.0, 0.0, 0.0], [0.0, 0.0, -1.0], [1.0, 0.0, 0.0])}
+    tooltips = {"butt": _handle_end()}
     for name, side in (("bowl_front", 1.0), ("bowl_back", -1.0)):
         # On the bowl's triangles (not the ideal ellipsoid), with the ellipsoid's normal there.
         inside = bowl_centre + np.array([0.0, 0.0, bowl_half_length - 0.01])
@@ -466,9 +479,7 @@ def wooden_spoon(
         description="wooden spoon (improvised tool): bowl front hooks, bowl back sweeps, butt taps",
         role="replacement",
         parts=parts,
-        grasp=grasp_pose(
-            [0.0, 0.0, grasp_height], approach=[0.0, -1.0, 0.0], closing=[1.0, 0.0, 0.0]
-        ),
+        grasp=_straight_handle_grasp(grasp_height),
         tooltips=tooltips,
         task_tooltips={"hook": "bowl_front", "sweep": "bowl_back", "hammer": "butt"},
         coacd_threshold=0.03,
@@ -496,7 +507,7 @@ def ruler(
     tooltips = {
         "near_face": frame_pose([0.0, half, face_z], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]),
         "far_face": frame_pose([0.0, -half, face_z], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0]),
-        "end": frame_pose([0.0, 0.0, 0.0], [0.0, 0.0, -1.0], [1.0, 0.0, 0.0]),
+        "end": _handle_end(),
     }
     return ToolDesign(
         name="ruler",
@@ -504,9 +515,7 @@ def ruler(
         "held end taps",
         role="replacement",
         parts=(Part(body, WOOD, "wood"),),
-        grasp=grasp_pose(
-            [0.0, 0.0, grasp_height], approach=[0.0, -1.0, 0.0], closing=[1.0, 0.0, 0.0]
-        ),
+        grasp=_straight_handle_grasp(grasp_height),
         tooltips=tooltips,
         task_tooltips={"hook": "near_face", "sweep": "far_face", "hammer": "end"},
         coacd_threshold=0.05,
