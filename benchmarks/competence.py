@@ -23,11 +23,8 @@ from threadpoolctl import threadpool_limits
 from tqdm import tqdm
 
 from tooltransfer_env import tools
-from tooltransfer_env.competence import confirmed_plan
+from tooltransfer_env.competence import competence
 from tooltransfer_env.correction_structure import ConstraintStructure, correction_structure
-from tooltransfer_env.demos import demonstrate, execute_plan, task_model
-from tooltransfer_env.envs.tool_transfer import ToolTransferEnv
-from tooltransfer_env.oracle import CorrectionOracle
 from tooltransfer_env.tasks.base import SUCCESS_THRESHOLD
 from tooltransfer_env.teachers import DEFAULT_TEACHER, load_teacher
 
@@ -55,16 +52,12 @@ def within_task_cells() -> list[tuple[str, str, str]]:
 def run_cell(task: str, source: str, replacement: str, seed: int, teacher: str, out: Path | None):
     """Collect, score and measure one cell (one core)."""
     with threadpool_limits(limits=1):
-        env = ToolTransferEnv(task=task, tool=replacement, control_mode="ee_pose")
-        plan = task_model(demonstrate(task, source, seed)).plan()
-        matrix = CorrectionOracle(env, source, teacher).collect(plan, seed=seed)
-        if out is not None:
-            matrix.save(out / f"{task}-{source}-{replacement}-{seed}.npz")
-        performance = execute_plan(env, confirmed_plan(matrix, env), seed=seed)["performance"]
-        env.close()
-    structure = {entry.constraint: entry for entry in correction_structure(matrix)}
+        result = competence(task, source, replacement, seed, teacher)
+    if out is not None:
+        result.matrix.save(out / f"{task}-{source}-{replacement}-{seed}.npz")
+    structure = {entry.constraint: entry for entry in correction_structure(result.matrix)}
     return CellResult(
-        task, source, replacement, seed, float(performance), structure[TASK_CONSTRAINT[task]]
+        task, source, replacement, seed, result.performance, structure[TASK_CONSTRAINT[task]]
     )
 
 

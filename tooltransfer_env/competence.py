@@ -42,6 +42,8 @@ class Competence:
     """Normalized task performance (0..1) of the confirmed plan."""
     reposed_transits: int
     """Free keyframes whose pose was re-posed with a carried correction."""
+    matrix: CorrectionMatrix
+    """The correction matrix the teacher gave."""
 
 
 def confirmed_keyframes(matrix: CorrectionMatrix, env: ToolTransferEnv) -> Array:
@@ -89,4 +91,5 @@ def competence(
         seed,
         float(result["performance"]),
         int(np.count_nonzero(np.array(matrix.constraints) == "free")),
+        matrix,
     )
