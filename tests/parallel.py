@@ -21,7 +21,8 @@ R = TypeVar("R")
 def parallel_map(function: Callable[..., R], *arguments: Iterable[Any]) -> list[R]:
     """``[function(*a) for a in zip(*arguments)]``, computed in ``WORKERS`` processes, in order.
 
-    ``function`` must be importable by name (a module-level function of the package).
+    ``function`` must be importable by name: a module-level function of the package or of a
+    test module (spawned workers import it).
     """
     context = multiprocessing.get_context("spawn")
     with ProcessPoolExecutor(WORKERS, mp_context=context) as pool:
