@@ -20,10 +20,11 @@ from __future__ import annotations
 import contextlib
 import io
 import json
+import os
 import resource
 import tempfile
 import time
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Iterator, Sequence
 from pathlib import Path
 
 import mujoco
@@ -31,6 +32,7 @@ import numpy as np
 
 from tooltransfer_env.benchmarks import grid
 from tooltransfer_env.benchmarks.perf import SEED, Row
+from tooltransfer_env.cache import CACHE_ENV
 from tooltransfer_env.demos import demonstrate, plan_targets, task_model
 from tooltransfer_env.envs.tool_transfer import ToolTransferEnv
 
@@ -123,10 +125,32 @@ def throughput_rows(wall: float, cpu: float, records: list[dict], label: str) ->
 
 
 def paper_grid() -> list[Row]:
-    """The paper grid (324 executions, seed 0) on the local pool with 2 workers."""
-    with tempfile.TemporaryDirectory() as out:
-        wall, cpu, records = run_grid(Path(out))
-    return throughput_rows(wall, cpu, records, "paper (seed 0)")
+    """The paper grid (324 executions, seed 0) on the local pool with 2 workers, twice.
+
+    First with an empty user cache (a new machine: every DMP plan is fitted and integrated),
+    then again with the plans the first run left there (every later run of the grid).
+    """
+    rows = []
+    with tempfile.TemporaryDirectory() as cache, _user_cache(Path(cache)):
+        for label in ("paper (seed 0), empty cache", "paper (seed 0), plans cached"):
+            with tempfile.TemporaryDirectory() as out:
+                wall, cpu, records = run_grid(Path(out))
+            rows += throughput_rows(wall, cpu, records, label)
+    return rows
+
+
+@contextlib.contextmanager
+def _user_cache(path: Path) -> Iterator[None]:
+    """Point this process and the workers it starts at the user cache ``path``."""
+    before = os.environ.get(CACHE_ENV)
+    os.environ[CACHE_ENV] = str(path)
+    try:
+        yield
+    finally:
+        if before is None:
+            del os.environ[CACHE_ENV]
+        else:
+            os.environ[CACHE_ENV] = before
 
 
 if __name__ == "__main__":  # this section alone: python -m tooltransfer_env.benchmarks.perf_grid

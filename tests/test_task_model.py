@@ -2,8 +2,10 @@
 
 import numpy as np
 import pytest
+from movement_primitives.dmp import CartesianDMP
 
 from tooltransfer_env import geometry as geo
+from tooltransfer_env.cache import CACHE_ENV
 from tooltransfer_env.plan import Plan
 from tooltransfer_env.skills.dmp import TaskModel, keyframe_trajectory
 
@@ -49,3 +51,48 @@ def test_plan_validation_and_transform():
         Plan(plan.times, plan.poses, np.zeros(0))
     with pytest.raises(ValueError, match="constraint"):
         Plan(plan.times, plan.poses, plan.keyframe_times, ("sideways",) * len(times))
+
+
+def _plans_in(cache):
+    return sorted((cache / "plans").glob("*.npz"))
+
+
+def test_a_plan_comes_back_from_the_cache_bit_for_bit_without_fitting(monkeypatch, tmp_path):
+    monkeypatch.setenv(CACHE_ENV, str(tmp_path))
+    poses, times = demo_keyframes()
+    start = poses[0] + np.array([0.02, -0.01, 0.0, 0, 0, 0, 0])
+    fresh = TaskModel(poses, times).plan()
+    fresh_from_start = TaskModel(poses, times).plan(start=start)
+    assert len(_plans_in(tmp_path)) == 2  # the demonstration's start and another: two keys
+
+    def no_fitting(*arguments, **keywords):
+        raise AssertionError("a cached plan fitted the DMP again")
+
+    monkeypatch.setattr(CartesianDMP, "imitate", no_fitting)
+    for cached, expected in (
+        (TaskModel(poses, times).plan(), fresh),
+        (TaskModel(poses, times).plan(start=start), fresh_from_start),
+    ):
+        assert cached.times.tobytes() == expected.times.tobytes()
+        assert cached.poses.tobytes() == expected.poses.tobytes()
+        assert cached.keyframe_times.tobytes() == expected.keyframe_times.tobytes()
+    other_constraints = ("free",) + ("position",) * (len(times) - 1)
+    with pytest.raises(AssertionError, match="fitted the DMP again"):  # another key: a miss
+        TaskModel(poses, times, constraints=other_constraints).plan()
+
+
+def test_a_damaged_or_unwritable_cache_costs_time_never_a_plan(monkeypatch, tmp_path):
+    monkeypatch.setenv(CACHE_ENV, str(tmp_path))
+    poses, times = demo_keyframes()
+    expected = TaskModel(poses, times).plan()
+    (stored,) = _plans_in(tmp_path)
+    stored.write_bytes(stored.read_bytes()[:1000])  # a file cut short (a full disk, a kill)
+    replanned = TaskModel(poses, times).plan()
+    assert replanned.poses.tobytes() == expected.poses.tobytes()
+    with np.load(stored) as rewritten:  # and the file was written again, whole
+        assert rewritten["poses"].shape == expected.poses.shape
+    blocked = tmp_path / "a-file"
+    blocked.write_text("not a directory")
+    monkeypatch.setenv(CACHE_ENV, str(blocked))  # <cache>/plans cannot be made
+    unwritable = TaskModel(poses, times).plan()
+    assert unwritable.poses.tobytes() == expected.poses.tobytes()

@@ -9,7 +9,7 @@ import mujoco
 import pytest
 import trimesh
 
-from tooltransfer_env import tools
+from tooltransfer_env import cache, tools
 from tooltransfer_env.robot.names import HOME_KEY
 from tooltransfer_env.tools import registry, user
 from tooltransfer_env.tools.frames import frame_pose, grasp_pose
@@ -47,9 +47,9 @@ def private_registry(monkeypatch) -> None:
 
 @pytest.fixture(autouse=True)
 def private_cache(tmp_path, monkeypatch) -> Path:
-    cache = tmp_path / "cache"
-    monkeypatch.setenv(user.CACHE_ENV, str(cache))
-    return cache
+    folder = tmp_path / "cache"
+    monkeypatch.setenv(cache.CACHE_ENV, str(folder))
+    return folder
 
 
 def _from_mesh(path: Path, name: str, **overrides) -> tools.Tool:
@@ -99,13 +99,13 @@ def test_the_same_file_is_decomposed_once(tmp_path, monkeypatch):
 
 
 def test_cache_dir_prefers_the_project_variable_then_xdg(monkeypatch, tmp_path):
-    monkeypatch.setenv(user.CACHE_ENV, str(tmp_path / "a"))
+    monkeypatch.setenv(cache.CACHE_ENV, str(tmp_path / "a"))
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "b"))
-    assert user.cache_dir() == tmp_path / "a"
-    monkeypatch.delenv(user.CACHE_ENV)
-    assert user.cache_dir() == tmp_path / "b" / "tooltransfer_env"
+    assert cache.cache_dir() == tmp_path / "a"
+    monkeypatch.delenv(cache.CACHE_ENV)
+    assert cache.cache_dir() == tmp_path / "b" / "tooltransfer_env"
     monkeypatch.delenv("XDG_CACHE_HOME")
-    assert user.cache_dir() == Path.home() / ".cache" / "tooltransfer_env"
+    assert cache.cache_dir() == Path.home() / ".cache" / "tooltransfer_env"
 
 
 def _write_empty(path: Path) -> Path:

@@ -5,15 +5,32 @@ task with it (Sec. 5.1).  We use the maintained ``movement_primitives`` implemen
 (``CartesianDMP``, quaternions ``[w, x, y, z]`` like MuJoCo).  A keyframe demonstration is
 turned into a dense trajectory by minimum-jerk segments between consecutive keyframes -
 what replaying the keyframes on the arm produces - and the DMP imitates that trajectory.
+
+Fitting and integrating the DMP takes 1-3 s in ``movement_primitives``' Python integrator,
+while everything that runs the benchmark asks for the same few plans again and again (every
+grid worker, every run, every test).  A plan is a pure function of the keyframes, their times
+and constraints, the DMP settings, the start and goal, and the versions of the packages doing
+the arithmetic, so :meth:`TaskModel.plan` keeps it in the user cache
+(``<cache>/plans/<sha256 of all of that>.npz``, :mod:`tooltransfer_env.cache`) and reads it
+back bit for bit; the DMP is fitted only when a plan is not there.
 """
 
 from __future__ import annotations
+
+import hashlib
+import importlib.metadata
+import json
+import os
+import tempfile
+import zipfile
+from pathlib import Path
 
 import numpy as np
 from movement_primitives.dmp import CartesianDMP
 from numpy.typing import ArrayLike
 
 from tooltransfer_env import geometry as geo
+from tooltransfer_env.cache import cache_dir
 from tooltransfer_env.geometry import Array
 from tooltransfer_env.plan import Plan
 from tooltransfer_env.robot.trajectory import PosePath
@@ -22,12 +39,26 @@ DEFAULT_DT = 0.01
 """Planning step (s) of the dense trajectory."""
 DEFAULT_WEIGHTS_PER_DIM = 50
 """Basis functions per dimension; 50 reproduces 8-12 keyframes to well under 1 mm."""
+PLAN_CACHE_FORMAT = 1
+"""Bumped whenever what a cached plan file holds, or how a plan is made, changes."""
+PLAN_PACKAGES = ("movement_primitives", "pytransform3d", "numpy")
+"""The packages whose releases can change a plan's floating-point numbers (part of its key)."""
 
 
 def keyframe_trajectory(
     keyframe_poses: ArrayLike, keyframe_times: ArrayLike, dt: float = DEFAULT_DT
 ) -> tuple[Array, Array]:
     """Dense ``(times, poses)`` through the keyframes: min-jerk position, slerp orientation."""
+    return _dense(*_checked_keyframes(keyframe_poses, keyframe_times), dt)
+
+
+def _dense(poses: Array, times: Array, dt: float) -> tuple[Array, Array]:
+    path = PosePath(poses[0], poses[1:], np.diff(times))
+    dense_times = np.arange(0.0, path.duration + 0.5 * dt, dt)
+    return dense_times + times[0], np.stack([path.pose_at(t) for t in dense_times])
+
+
+def _checked_keyframes(keyframe_poses: ArrayLike, keyframe_times: ArrayLike) -> tuple[Array, Array]:
     poses = geo.as_pose(keyframe_poses, "keyframe poses")
     times = np.asarray(keyframe_times, dtype=np.float64)
     if poses.ndim != 2 or len(poses) < 2 or times.shape != (len(poses),):
@@ -36,9 +67,7 @@ def keyframe_trajectory(
         )
     if not np.all(np.isfinite(times)):
         raise ValueError(f"keyframe times must be finite: {times}")
-    path = PosePath(poses[0], poses[1:], np.diff(times))
-    dense_times = np.arange(0.0, path.duration + 0.5 * dt, dt)
-    return dense_times + times[0], np.stack([path.pose_at(t) for t in dense_times])
+    return poses, times
 
 
 class TaskModel:
@@ -60,26 +89,72 @@ class TaskModel:
         dt: float = DEFAULT_DT,
         weights_per_dim: int = DEFAULT_WEIGHTS_PER_DIM,
     ) -> None:
-        times = np.asarray(keyframe_times, dtype=np.float64)
-        times = times - times[0] if times.ndim == 1 and len(times) else times
-        demo_times, demo_poses = keyframe_trajectory(keyframe_poses, times, dt)
-        # Keep quaternions on one hemisphere so the DMP sees a continuous signal.
-        signs = np.where(np.sum(demo_poses[1:, 3:] * demo_poses[:-1, 3:], axis=1) < 0, -1.0, 1.0)
-        demo_poses[1:, 3:] *= np.cumprod(signs)[:, None]
-        self.keyframe_times = times
+        poses, times = _checked_keyframes(keyframe_poses, keyframe_times)
+        self.keyframe_times = times - times[0]
         self.constraints = tuple(constraints)
         self.dt = dt
-        self._dmp = CartesianDMP(
-            execution_time=float(demo_times[-1]), dt=dt, n_weights_per_dim=weights_per_dim
-        )
-        self._dmp.imitate(demo_times, demo_poses)
-        self._start = demo_poses[0]
-        self._goal = demo_poses[-1]
+        self._keyframe_poses = poses
+        self._weights_per_dim = weights_per_dim
+        self._dmp: CartesianDMP | None = None  # fitted for the first plan not in the cache
 
     def plan(self, start: ArrayLike | None = None, goal: ArrayLike | None = None) -> Plan:
         """Plan the task from ``start`` to ``goal`` (default: the demonstration's own)."""
-        start_pose = self._start if start is None else geo.as_pose(start, "start pose")
-        goal_pose = self._goal if goal is None else geo.as_pose(goal, "goal pose")
-        self._dmp.configure(start_y=start_pose, goal_y=goal_pose)
-        times, poses = self._dmp.open_loop()
+        start_pose = None if start is None else geo.as_pose(start, "start pose")
+        goal_pose = None if goal is None else geo.as_pose(goal, "goal pose")
+        path = cache_dir() / "plans" / f"{self._digest(start_pose, goal_pose)}.npz"
+        try:
+            with np.load(path) as stored:
+                times, poses = stored["times"], stored["poses"]
+        except (OSError, EOFError, KeyError, ValueError, zipfile.BadZipFile):  # absent, damaged
+            times, poses = self._integrate(start_pose, goal_pose)
+            _store(path, times, poses)
         return Plan(times - times[0], poses, self.keyframe_times, self.constraints)
+
+    def _integrate(self, start: Array | None, goal: Array | None) -> tuple[Array, Array]:
+        """Fit the DMP (once) and integrate it open loop from ``start`` to ``goal``."""
+        if self._dmp is None:
+            demo_times, demo_poses = _dense(self._keyframe_poses, self.keyframe_times, self.dt)
+            # Keep quaternions on one hemisphere so the DMP sees a continuous signal.
+            flips = np.sum(demo_poses[1:, 3:] * demo_poses[:-1, 3:], axis=1) < 0
+            demo_poses[1:, 3:] *= np.cumprod(np.where(flips, -1.0, 1.0))[:, None]
+            self._dmp = CartesianDMP(
+                execution_time=float(demo_times[-1]),
+                dt=self.dt,
+                n_weights_per_dim=self._weights_per_dim,
+            )
+            self._dmp.imitate(demo_times, demo_poses)
+            self._demo_start, self._demo_goal = demo_poses[0], demo_poses[-1]
+        self._dmp.configure(
+            start_y=self._demo_start if start is None else start,
+            goal_y=self._demo_goal if goal is None else goal,
+        )
+        return self._dmp.open_loop()
+
+    def _digest(self, start: Array | None, goal: Array | None) -> str:
+        """sha256 of everything a plan depends on (``None``: the demonstration's own pose)."""
+        digest = hashlib.sha256()
+        for array in (self._keyframe_poses, self.keyframe_times):
+            digest.update(np.ascontiguousarray(array, dtype=np.float64).tobytes())
+        for pose in (start, goal):
+            digest.update(b"demonstration's" if pose is None else pose.tobytes())
+        settings = {
+            "format": PLAN_CACHE_FORMAT,
+            "constraints": self.constraints,
+            "dt": self.dt,
+            "weights_per_dim": self._weights_per_dim,
+            "versions": {name: importlib.metadata.version(name) for name in PLAN_PACKAGES},
+        }
+        digest.update(json.dumps(settings, sort_keys=True).encode())
+        return digest.hexdigest()
+
+
+def _store(path: Path, times: Array, poses: Array) -> None:
+    """Write a plan file atomically (a concurrent reader sees all of it or nothing)."""
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        handle, staging = tempfile.mkstemp(dir=path.parent, prefix=".staging-", suffix=".npz")
+        with os.fdopen(handle, "wb") as file:
+            np.savez(file, times=times, poses=poses)
+        os.replace(staging, path)
+    except OSError:  # a read-only or full cache costs time, never a plan
+        pass

@@ -13,8 +13,7 @@ any process can rebuild one member from its name alone (:func:`register_named`, 
 workers do) and get the same tool.  Its assets (visual mesh, CoACD pieces, ``tool.json``) are
 built by :func:`~tooltransfer_env.tools.generate.generate_tool` into
 ``<cache>/families/<sha256 of the design's meshes, frames, CoACD settings and the generator's
-package versions>/``; ``<cache>`` is the user cache (``$TOOLTRANSFER_CACHE``, else
-``$XDG_CACHE_HOME/tooltransfer_env``, else ``~/.cache/tooltransfer_env``).  A second build of
+package versions>/`` in the user cache (:mod:`tooltransfer_env.cache`).  A second build of
 the same member only reads the folder.
 
 >>> from tooltransfer_env.tools import families
@@ -36,13 +35,13 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
+from tooltransfer_env.cache import cache_dir
 from tooltransfer_env.tools import designs, meshes, registry
 from tooltransfer_env.tools.asset_check import installed_versions
 from tooltransfer_env.tools.designs import ToolDesign
 from tooltransfer_env.tools.generate import generate_tool
 from tooltransfer_env.tools.metadata import METADATA_FILE, load_tool, read_metadata
 from tooltransfer_env.tools.tool import TASKS, Tool
-from tooltransfer_env.tools.user import cache_dir
 
 CACHE_FORMAT = 1
 """Bumped when the folder layout changes, so older folders are not reused."""

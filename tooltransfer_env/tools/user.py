@@ -20,9 +20,8 @@ keeps every face.  Before decomposing, a log line gives the face count and the e
 and a progress bar counts the CoACD thresholds tried.
 
 The repaired mesh and its CoACD pieces are cached under ``<cache>/meshes/<sha256 of the file
-and the processing settings>/``, where ``<cache>`` is ``$TOOLTRANSFER_CACHE``, else
-``$XDG_CACHE_HOME/tooltransfer_env``, else ``~/.cache/tooltransfer_env``.  A second call with
-the same file skips CoACD.
+and the processing settings>/`` in the user cache (:mod:`tooltransfer_env.cache`).  A second
+call with the same file skips CoACD.
 """
 
 from __future__ import annotations
@@ -30,7 +29,6 @@ from __future__ import annotations
 import hashlib
 import json
 import logging
-import os
 import shutil
 import tempfile
 from collections.abc import Mapping
@@ -42,6 +40,7 @@ from numpy.typing import ArrayLike
 from tqdm import tqdm
 
 from tooltransfer_env import geometry
+from tooltransfer_env.cache import cache_dir
 from tooltransfer_env.tools import meshes
 from tooltransfer_env.tools.metadata import VISUAL_FILE, collision_file
 from tooltransfer_env.tools.registry import register as register_tool
@@ -49,7 +48,6 @@ from tooltransfer_env.tools.tool import DEFAULT_RGBA, Tool, check_tool_name
 
 _log = logging.getLogger(__name__)
 
-CACHE_ENV = "TOOLTRANSFER_CACHE"
 MESH_FORMATS: tuple[str, ...] = ("obj", "ply", "stl")
 MIN_SIZE, MAX_SIZE = 0.01, 1.0
 # Thresholds tried in order until the pieces' union is within the volume tolerance.
@@ -63,14 +61,6 @@ LONG_DECOMPOSITION_FACES = 2_000
 """Meshes with more faces get a log line with the expected wait before CoACD runs."""
 CACHE_FORMAT = 2
 _CACHE_FILE = "decomposition.json"
-
-
-def cache_dir() -> Path:
-    """The user cache directory (not created here)."""
-    if os.environ.get(CACHE_ENV):
-        return Path(os.environ[CACHE_ENV])
-    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
-    return Path(base) / "tooltransfer_env"
 
 
 def _fail(check: str, message: str) -> ValueError:

@@ -1,0 +1,23 @@
+"""The user cache: where results that are pure functions of their inputs are kept on disk.
+
+CoACD decompositions of user meshes (``meshes/``), generated family tools (``families/``)
+and DMP plans (``plans/``) are each stored under a sha256 of everything that makes them,
+so a second process, run or test asks for the same thing and reads it instead of redoing it.
+The directory is ``$TOOLTRANSFER_CACHE``, else ``$XDG_CACHE_HOME/tooltransfer_env``, else
+``~/.cache/tooltransfer_env``; deleting it at any time only costs the recomputation.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+CACHE_ENV = "TOOLTRANSFER_CACHE"
+
+
+def cache_dir() -> Path:
+    """The user cache directory (not created here)."""
+    if os.environ.get(CACHE_ENV):
+        return Path(os.environ[CACHE_ENV])
+    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(base) / "tooltransfer_env"
