@@ -23,7 +23,6 @@ from tooltransfer_env.demos import plan_targets
 from tooltransfer_env.envs.tool_transfer import ToolTransferEnv
 from tooltransfer_env.learners import Contacts, TaskDemonstration, ToolObservation, TransferContext
 from tooltransfer_env.plan import Plan
-from tooltransfer_env.tools.meshes import read_obj
 from tooltransfer_env.tools.tool import Tool
 
 CLOUD_POINTS = 2000
@@ -53,6 +52,10 @@ def sample_surface(
 @functools.lru_cache(maxsize=16)
 def observe_tool(tool: Tool) -> ToolObservation:
     """A tool's mesh, point cloud with normals (gripper frame) and mass; no tooltip frame."""
+    # Imported here, not with the module: trimesh takes ~1.5 s to import, and a grid worker
+    # whose learners take no context never observes a tool.
+    from tooltransfer_env.tools.meshes import read_obj
+
     mesh = read_obj(tool.visual_mesh)
     vertices = geo.transform_points(tool.grasp, np.asarray(mesh.vertices, dtype=np.float64))
     faces = np.asarray(mesh.faces, dtype=np.int64)

@@ -40,11 +40,13 @@ from tooltransfer_env.baselines import load_learner
 from tooltransfer_env.benchmarks.backends import BACKENDS, DEFAULT_TIMEOUT, run_units
 from tooltransfer_env.benchmarks.cells import PROTOCOLS, Unit, make_units
 from tooltransfer_env.benchmarks.pipeline import UnitJob, import_modules
-from tooltransfer_env.benchmarks.report import markdown_report, unique_cells, write_report
 from tooltransfer_env.benchmarks.storage import ResultsDir, exclusive
 from tooltransfer_env.teachers import DEFAULT_TEACHER, TEACHER_PROFILES, load_teacher
-from tooltransfer_env.tools import families
 from tooltransfer_env.validation import check_choice
+
+# The families (trimesh) and the report (matplotlib) are imported where they are used, not
+# with this module: each local worker process is spawned and imports the main module again
+# (``tooltransfer-bench`` is this module), and they are 3 of the 5 s such an import took.
 
 DEFAULT_LEARNERS = ("no-tf", "linear", "rotation", "best-fit", "rigid-offset", "ground-truth")
 """Learners run when ``--learners`` is not given."""
@@ -107,6 +109,8 @@ def video_paths(units: list[Unit], count: int, directory: Path) -> dict[str, Pat
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     """Command-line options (see ``tooltransfer-bench --help``)."""
+    from tooltransfer_env.tools import families  # see the note at the imports
+
     parser = argparse.ArgumentParser(
         prog="tooltransfer-bench",
         description="Run the transfer-by-correction benchmark grid (Fitzgerald et al. 2019).",
@@ -221,6 +225,8 @@ def replacement_tools(args: argparse.Namespace) -> tuple[str, ...]:
     """``--replacements``, or for the extended protocol the generated tools (registered here)."""
     if args.protocol != "extended":
         return tuple(args.replacements)
+    from tooltransfer_env.tools import families  # see the note at the imports
+
     if tuple(args.replacements) != tools.REPLACEMENT_TOOLS:
         raise ValueError(
             "--replacements does not apply to --protocol extended, which generates its "
@@ -357,6 +363,8 @@ def _run(args: argparse.Namespace, config: dict[str, Any]) -> Path:
             f"{remaining - saved}"
         ) from None
     elapsed = time.perf_counter() - start
+    from tooltransfer_env.benchmarks.report import markdown_report, unique_cells, write_report
+
     records = results.records()
     report = write_report(records, results.path)
     print(markdown_report(records))

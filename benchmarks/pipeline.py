@@ -51,7 +51,6 @@ from tooltransfer_env.demos import execute_plan
 from tooltransfer_env.learners import TransferContext, takes_context, to_jsonable
 from tooltransfer_env.oracle import CorrectionOracle
 from tooltransfer_env.plan import Plan
-from tooltransfer_env.tools.families import register_named
 from tooltransfer_env.tools.ground_truth import tooltip_similar, true_transform
 from tooltransfer_env.video import FrameRecorder
 
@@ -277,7 +276,16 @@ def run_unit(job: UnitJob) -> Iterator[Event]:
     count keeps floating-point sums in the same order on every backend and machine size.
     """
     import_modules(job.imports)
-    register_named((job.unit.source_tool, job.unit.replacement_tool))  # generated tools
+    unknown = [
+        name
+        for name in (job.unit.source_tool, job.unit.replacement_tool)
+        if name not in tools.names()
+    ]
+    if unknown:  # generated family members, rebuilt from their names
+        # Imported only then: the families' designs import trimesh (~1.5 s of a worker's start).
+        from tooltransfer_env.tools.families import register_named
+
+        register_named(unknown)
     with threadpool_limits(limits=1):
         yield from _run_unit(job)
 

@@ -24,9 +24,9 @@ import os
 import tempfile
 import zipfile
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-from movement_primitives.dmp import CartesianDMP
 from numpy.typing import ArrayLike
 
 from tooltransfer_env import geometry as geo
@@ -34,6 +34,9 @@ from tooltransfer_env.cache import cache_dir
 from tooltransfer_env.geometry import Array
 from tooltransfer_env.plan import Plan
 from tooltransfer_env.robot.trajectory import PosePath
+
+if TYPE_CHECKING:
+    from movement_primitives.dmp import CartesianDMP
 
 DEFAULT_DT = 0.01
 """Planning step (s) of the dense trajectory."""
@@ -112,6 +115,10 @@ class TaskModel:
 
     def _integrate(self, start: Array | None, goal: Array | None) -> tuple[Array, Array]:
         """Fit the DMP (once) and integrate it open loop from ``start`` to ``goal``."""
+        # Imported on a miss only: movement_primitives pulls in scipy.interpolate (~1 s of a
+        # grid worker's start), and a process whose plans are all cached needs none of it.
+        from movement_primitives.dmp import CartesianDMP
+
         if self._dmp is None:
             demo_times, demo_poses = _dense(self._keyframe_poses, self.keyframe_times, self.dt)
             # Keep quaternions on one hemisphere so the DMP sees a continuous signal.
