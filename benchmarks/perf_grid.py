@@ -6,7 +6,7 @@ temporary directory and measures its wall time and the CPU time of the driver an
 what else runs).  Its limit is the physics: every cell's execution simulates ``steps`` control
 steps of ``frame_skip`` physics steps each, whose raw cost is measured per scene by replaying
 the controls of one execution in that scene with bare ``mj_step`` calls (the same physics,
-no controller, no Python between steps; CPU time, best of three).  Reported: executions per
+no controller, no Python between steps; CPU time, best of five).  Reported: executions per
 CPU-second (per core), CPU seconds per execution, the raw physics seconds of one execution,
 their ratio (target ≤ 1.5), and the projected CPU hours of a 100,000-execution run.
 
@@ -53,7 +53,7 @@ def _cpu_seconds() -> float:
     return total
 
 
-def physics_step_seconds(task: str, tool: str, repeats: int = 3) -> float:
+def physics_step_seconds(task: str, tool: str, repeats: int = 5) -> float:
     """Seconds of one raw ``mj_step`` in the scene of ``task`` with ``tool`` (best of repeats).
 
     The controls of executing ``PLANNED_BY``'s plan with ``tool`` (seed 0) are recorded, then
@@ -104,10 +104,16 @@ def run_grid(out: Path, options: Sequence[str] = ()) -> tuple[float, float, list
     return wall, cpu, [json.loads(line) for line in lines]
 
 
-def throughput_rows(wall: float, cpu: float, records: list[dict], label: str) -> list[Row]:
-    """Executions/s, cost per execution and its ratio to raw physics, and a 10⁵ projection."""
+def throughput_rows(
+    wall: float, cpu: float, records: list[dict], label: str, physics: float | None = None
+) -> list[Row]:
+    """Executions/s, cost per execution and its ratio to raw physics, and a 10⁵ projection.
+
+    ``physics``: raw ``mj_step`` seconds of one execution, if already priced (else priced here).
+    """
     executions = sum(r.get("status") == "ok" for r in records)
-    physics = raw_physics_seconds(records) / executions
+    if physics is None:
+        physics = raw_physics_seconds(records) / executions
     per_cpu_second = executions / cpu
     projected_hours = LARGE_RUN / per_cpu_second / 3600
     section = f"grid {label}"
@@ -130,13 +136,20 @@ def paper_grid() -> list[Row]:
     First with an empty user cache (a new machine: every DMP plan is fitted and integrated),
     then again with the plans the first run left there (every later run of the grid).
     """
-    rows = []
+    runs = []
     with tempfile.TemporaryDirectory() as cache, _user_cache(Path(cache)):
         for label in ("paper (seed 0), empty cache", "paper (seed 0), plans cached"):
             with tempfile.TemporaryDirectory() as out:
-                wall, cpu, records = run_grid(Path(out))
-            rows += throughput_rows(wall, cpu, records, label)
-    return rows
+                runs.append((label, *run_grid(Path(out))))
+    # The two runs' records are the same cells with the same steps; one price for both keeps
+    # the machine's drift between two pricings out of the comparison.
+    records = runs[0][3]
+    physics = raw_physics_seconds(records) / sum(r.get("status") == "ok" for r in records)
+    return [
+        row
+        for label, wall, cpu, records in runs
+        for row in throughput_rows(wall, cpu, records, label, physics)
+    ]
 
 
 @contextlib.contextmanager

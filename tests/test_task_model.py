@@ -1,11 +1,15 @@
 """The DMP task model reproduces keyframe demonstrations; Plan validates and interpolates."""
 
+import os
+
 import numpy as np
 import pytest
 from movement_primitives.dmp import CartesianDMP
+from threadpoolctl import threadpool_limits
 
 from tooltransfer_env import geometry as geo
 from tooltransfer_env.cache import CACHE_ENV
+from tooltransfer_env.demos import demonstrate, task_model
 from tooltransfer_env.plan import Plan
 from tooltransfer_env.skills.dmp import TaskModel, keyframe_trajectory
 
@@ -96,3 +100,15 @@ def test_a_damaged_or_unwritable_cache_costs_time_never_a_plan(monkeypatch, tmp_
     monkeypatch.setenv(CACHE_ENV, str(blocked))  # <cache>/plans cannot be made
     unwritable = TaskModel(poses, times).plan()
     assert unwritable.poses.tobytes() == expected.poses.tobytes()
+
+
+def test_a_plan_does_not_depend_on_the_callers_blas_threads(monkeypatch, tmp_path):
+    # A real demonstration: its fit's sums change in the last bits with the thread count.
+    demo = demonstrate("hammer", "hammer", seed=0)
+    monkeypatch.setenv(CACHE_ENV, str(tmp_path / "any-threads"))
+    with threadpool_limits(limits=max(2, os.cpu_count() or 1)):
+        many = task_model(demo).plan()
+    monkeypatch.setenv(CACHE_ENV, str(tmp_path / "one-thread"))
+    with threadpool_limits(limits=1):
+        one = task_model(demo).plan()
+    assert many.poses.tobytes() == one.poses.tobytes()  # so a cached plan is right for anyone

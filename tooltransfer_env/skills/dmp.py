@@ -28,6 +28,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike
+from threadpoolctl import threadpool_limits
 
 from tooltransfer_env import geometry as geo
 from tooltransfer_env.cache import cache_dir
@@ -42,8 +43,9 @@ DEFAULT_DT = 0.01
 """Planning step (s) of the dense trajectory."""
 DEFAULT_WEIGHTS_PER_DIM = 50
 """Basis functions per dimension; 50 reproduces 8-12 keyframes to well under 1 mm."""
-PLAN_CACHE_FORMAT = 1
-"""Bumped whenever what a cached plan file holds, or how a plan is made, changes."""
+PLAN_CACHE_FORMAT = 2
+"""Bumped whenever what a cached plan file holds, or how a plan is made, changes (2: one
+BLAS thread)."""
 PLAN_PACKAGES = ("movement_primitives", "pytransform3d", "numpy")
 """The packages whose releases can change a plan's floating-point numbers (part of its key)."""
 
@@ -114,28 +116,34 @@ class TaskModel:
         return Plan(times - times[0], poses, self.keyframe_times, self.constraints)
 
     def _integrate(self, start: Array | None, goal: Array | None) -> tuple[Array, Array]:
-        """Fit the DMP (once) and integrate it open loop from ``start`` to ``goal``."""
+        """Fit the DMP (once) and integrate it open loop from ``start`` to ``goal``.
+
+        On one BLAS thread: the fit's sums come out in another order with more threads (the
+        plans of 2 and 1 threads differ by 6e-16, enough for an execution's contacts to go
+        another way), and a cached plan must be the same number whatever process made it.
+        """
         # Imported on a miss only: movement_primitives pulls in scipy.interpolate (~1 s of a
         # grid worker's start), and a process whose plans are all cached needs none of it.
         from movement_primitives.dmp import CartesianDMP
 
-        if self._dmp is None:
-            demo_times, demo_poses = _dense(self._keyframe_poses, self.keyframe_times, self.dt)
-            # Keep quaternions on one hemisphere so the DMP sees a continuous signal.
-            flips = np.sum(demo_poses[1:, 3:] * demo_poses[:-1, 3:], axis=1) < 0
-            demo_poses[1:, 3:] *= np.cumprod(np.where(flips, -1.0, 1.0))[:, None]
-            self._dmp = CartesianDMP(
-                execution_time=float(demo_times[-1]),
-                dt=self.dt,
-                n_weights_per_dim=self._weights_per_dim,
+        with threadpool_limits(limits=1):
+            if self._dmp is None:
+                demo_times, demo_poses = _dense(self._keyframe_poses, self.keyframe_times, self.dt)
+                # Keep quaternions on one hemisphere so the DMP sees a continuous signal.
+                flips = np.sum(demo_poses[1:, 3:] * demo_poses[:-1, 3:], axis=1) < 0
+                demo_poses[1:, 3:] *= np.cumprod(np.where(flips, -1.0, 1.0))[:, None]
+                self._dmp = CartesianDMP(
+                    execution_time=float(demo_times[-1]),
+                    dt=self.dt,
+                    n_weights_per_dim=self._weights_per_dim,
+                )
+                self._dmp.imitate(demo_times, demo_poses)
+                self._demo_start, self._demo_goal = demo_poses[0], demo_poses[-1]
+            self._dmp.configure(
+                start_y=self._demo_start if start is None else start,
+                goal_y=self._demo_goal if goal is None else goal,
             )
-            self._dmp.imitate(demo_times, demo_poses)
-            self._demo_start, self._demo_goal = demo_poses[0], demo_poses[-1]
-        self._dmp.configure(
-            start_y=self._demo_start if start is None else start,
-            goal_y=self._demo_goal if goal is None else goal,
-        )
-        return self._dmp.open_loop()
+            return self._dmp.open_loop()
 
     def _digest(self, start: Array | None, goal: Array | None) -> str:
         """sha256 of everything a plan depends on (``None``: the demonstration's own pose)."""
