@@ -104,6 +104,10 @@ def run_grid(out: Path, options: Sequence[str] = ()) -> tuple[float, float, list
     return wall, cpu, [json.loads(line) for line in lines]
 
 
+def _executions(records: Iterable[dict]) -> int:
+    return sum(r.get("status") == "ok" for r in records)
+
+
 def throughput_rows(
     wall: float, cpu: float, records: list[dict], label: str, physics: float | None = None
 ) -> list[Row]:
@@ -111,7 +115,7 @@ def throughput_rows(
 
     ``physics``: raw ``mj_step`` seconds of one execution, if already priced (else priced here).
     """
-    executions = sum(r.get("status") == "ok" for r in records)
+    executions = _executions(records)
     if physics is None:
         physics = raw_physics_seconds(records) / executions
     per_cpu_second = executions / cpu
@@ -144,7 +148,7 @@ def paper_grid() -> list[Row]:
     # The two runs' records are the same cells with the same steps; one price for both keeps
     # the machine's drift between two pricings out of the comparison.
     records = runs[0][3]
-    physics = raw_physics_seconds(records) / sum(r.get("status") == "ok" for r in records)
+    physics = raw_physics_seconds(records) / _executions(records)
     return [
         row
         for label, wall, cpu, records in runs
