@@ -1,5 +1,6 @@
 """The correction oracle: competent perfect teacher, determinism, pictures, bad input."""
 
+import gymnasium as gym
 import numpy as np
 import pytest
 from parallel import parallel_map
@@ -85,7 +86,10 @@ def test_matrix_records_attempted_plan_poses_and_confirmed_corrections():
 def test_same_seed_gives_identical_matrix_and_save_load_is_bit_exact(tmp_path):
     plan = source_plan("hammer", "hammer")
     first = oracle_for("hammer", "scrub-brush", "hammer", "sloppy").collect(plan, seed=3)
-    second = oracle_for("hammer", "scrub-brush", "hammer", "sloppy").collect(plan, seed=3)
+    # Through gymnasium's wrappers the oracle steps each wrapper; on the bare env it drives
+    # the physics without per-step observations.  The two must be the same episode.
+    wrapped = gym.make("ToolTransfer/Hammer-v0", tool="scrub-brush", control_mode="ee_pose")
+    second = CorrectionOracle(wrapped, "hammer", "sloppy").collect(plan, seed=3)
     assert first == second
     other = oracle_for("hammer", "scrub-brush", "hammer", "sloppy").collect(plan, seed=4)
     assert not np.array_equal(first.corrected, other.corrected)

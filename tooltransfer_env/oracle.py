@@ -39,7 +39,7 @@ from tooltransfer_env.geometry import Array
 from tooltransfer_env.plan import Plan
 from tooltransfer_env.robot.ik import InverseKinematics
 from tooltransfer_env.robot.kinematics import ForwardKinematics
-from tooltransfer_env.robot.trajectory import min_jerk_poses
+from tooltransfer_env.robot.trajectory import min_jerk
 from tooltransfer_env.teachers import (
     DEFAULT_TEACHER,
     UNDO,
@@ -178,22 +178,36 @@ class CorrectionOracle(gym.Wrapper):
         """Step along the plan from time ``start`` to ``end`` (blending from ``resume_from``)."""
         dt = self._base.dt
         blend_time = min(BLEND_TIME, max(end - start, dt))
-        t = start
+        times, t = [], start
         while t < end - 1e-9:
             t = min(t + dt, end)
-            target = plan.pose_at(t)
-            if resume_from is not None:
-                target = min_jerk_poses(resume_from, target, (t - start) / blend_time)
-            self.env.step(target)
+            times.append(t)
+        if not times:
+            return
+        targets = plan.poses_at(times)
+        if resume_from is not None:
+            targets = _blend(resume_from, targets, (np.array(times) - start) / blend_time)
+        self._drive(targets)
 
     def _move(self, start: Array, end: Array, duration: float) -> None:
         """Min-jerk move of the TCP target from ``start`` to ``end`` over ``duration``."""
-        for target in approach(start, end, self._base.dt, duration):
-            self.env.step(target)
+        self._drive(approach(start, end, self._base.dt, duration))
 
     def _hold(self, pose: Array, duration: float) -> None:
-        for _ in range(max(1, round(duration / self._base.dt))):
-            self.env.step(pose)
+        self._drive(np.tile(pose, (max(1, round(duration / self._base.dt)), 1)))
+
+    def _drive(self, targets: Array) -> None:
+        """One ``ee_pose`` step per target (the oracle reads the state only at the end).
+
+        On a bare, unwatched, untimed env, ``follow_targets`` runs the same commands and
+        physics without the per-step observation and metric; otherwise every wrapper steps.
+        """
+        base = self._base
+        if self.env is base and base.render_mode is None and base.max_episode_steps is None:
+            base.follow_targets(targets)
+        else:
+            for target in targets:
+                self.env.step(target)
 
     def _reachable(self, target: Array) -> tuple[Array, bool]:
         """``target`` if the arm can reach it, else the nearest reachable pose (flagged)."""
@@ -201,3 +215,15 @@ class CorrectionOracle(gym.Wrapper):
         if result.success:
             return target, True
         return self._fk.pose(result.q), False
+
+
+def _blend(start: Array, targets: Array, fractions: Array) -> Array:
+    """Poses ``(N, 7)`` min-jerk from ``start`` towards each moving target at its fraction.
+
+    The progress is computed one fraction at a time: NumPy's vectorized ``τ**3`` differs from
+    the scalar one in the last bit for ~5 % of values, and a blend computed per control step
+    is what every recorded matrix came from.
+    """
+    s = np.array([min_jerk(float(fraction)) for fraction in fractions])
+    positions = start[:3] + s[:, None] * (targets[:, :3] - start[:3])
+    return np.concatenate([positions, geo.slerp(start[3:], targets[:, 3:], s)], axis=-1)

@@ -79,10 +79,17 @@ class TrackingIK:
         self._lower = np.where(arm.limited, arm.ranges[:, 0], -np.inf)
         self._upper = np.where(arm.limited, arm.ranges[:, 1], np.inf)
         self._home = np.asarray(arm.home_qpos, dtype=np.float64)
-        self._turning = np.flatnonzero(~np.asarray(arm.limited))  # continuous: posture() turns them
+        # posture() adds whole turns to the continuous joints only (a zero turn for the others)
+        self._turn = np.where(np.asarray(arm.limited), 0.0, 2 * np.pi)
         self._jac = np.zeros((6, model.nv))  # rows: position then rotation Jacobian
         self._jacp, self._jacr = self._jac[:3], self._jac[3:]
+        # The arm's columns: a view kept for consecutive dofs, else a copy taken per step.
+        self._jacobian = self._jac[:, self._dof] if isinstance(self._dof, slice) else None
         self._error = np.zeros(6)
+        self._position_error, self._rotation_error = self._error[:3], self._error[3:]
+        self._site_xpos = self._data.site_xpos[self._site]  # views of the private kinematics
+        self._site_xmat = self._data.site_xmat[self._site]
+        self._magnitude = np.zeros(len(arm.dof))
         self._quat = np.zeros(4)
         self._inverse = np.zeros(4)
         self._difference = np.zeros(4)
@@ -97,10 +104,7 @@ class TrackingIK:
 
     def posture(self, q: Array) -> Array:
         """The home posture nearest to ``q``: continuous joints keep their whole turns."""
-        posture = self._home.copy()
-        turning, home = self._turning, self._home[self._turning]
-        posture[turning] = home + 2 * np.pi * np.round((q[turning] - home) / (2 * np.pi))
-        return posture
+        return self._home + self._turn * np.rint((q - self._home) / (2 * np.pi))
 
     def solve(
         self,
@@ -122,18 +126,19 @@ class TrackingIK:
         for _ in range(self.iterations if iterations is None else iterations):
             data.qpos[self._qadr] = q
             mujoco.mj_kinematics(model, data)
-            mujoco.mju_mat2Quat(self._quat, data.site_xmat[site])
+            mujoco.mju_mat2Quat(self._quat, self._site_xmat)
             if offset is None:
-                point[:] = data.site_xpos[site]
+                point[:] = self._site_xpos
             else:  # the driven point and frame: site ∘ offset
                 mujoco.mju_rotVecQuat(point, offset[:3], self._quat)
-                point += data.site_xpos[site]
+                point += self._site_xpos
                 mujoco.mju_mulQuat(self._quat, self._quat.copy(), offset[3:])
-            np.subtract(target[:3], point, out=error[:3])
+            np.subtract(target[:3], point, out=self._position_error)
             mujoco.mju_negQuat(self._inverse, self._quat)
             mujoco.mju_mulQuat(self._difference, target[3:], self._inverse)
-            mujoco.mju_quat2Vel(error[3:], self._difference, 1.0)
-            position_sq, rotation_sq = error[:3] @ error[:3], error[3:] @ error[3:]
+            mujoco.mju_quat2Vel(self._rotation_error, self._difference, 1.0)
+            position_sq = self._position_error @ self._position_error
+            rotation_sq = self._rotation_error @ self._rotation_error
             self.position_error, self.rotation_error = position_sq**0.5, rotation_sq**0.5
             if position_sq < self._position_tolerance_sq and (
                 rotation_sq < self._rotation_tolerance_sq
@@ -145,7 +150,7 @@ class TrackingIK:
                 mujoco.mj_jacSite(model, data, self._jacp, self._jacr, site)
             else:
                 mujoco.mj_jac(model, data, self._jacp, self._jacr, point, self._body)
-            jacobian = self._jac[:, self._dof]  # the arm's columns (a view for a slice)
+            jacobian = self._jac[:, self._dof] if self._jacobian is None else self._jacobian
             # Damped least squares plus a null-space pull v towards home:
             # step = v + Jᵀ (J Jᵀ + λ² I)⁻¹ (e − J v)  (= J⁺e + (I − J⁺J) v).
             if posture is None:  # only when a step is taken: a held target costs no more
@@ -156,7 +161,7 @@ class TrackingIK:
             mujoco.mju_cholFactor(system, 0.0)
             mujoco.mju_cholSolve(self._solution, system, error - jacobian @ pull)
             step = pull + jacobian.T @ self._solution
-            largest = np.abs(step).max()
+            largest = np.maximum.reduce(np.abs(step, out=self._magnitude))
             if largest > MAX_STEP:
                 step *= MAX_STEP / largest
             q += step
