@@ -1,9 +1,9 @@
 """Independent simulations of one slow test spread over the machine's two cores.
 
-A serial pytest run keeps one core busy; a test made of many independent executions (the
-18 within-task cells, 15 own-tool demonstrations) gives them to a pool instead.  Workers are
-spawned, not forked: a fork would copy the test process's MuJoCo, EGL and thread state.
-"""
+A pytest worker (pytest-xdist, one per CPU) runs one test at a time; a test made of many
+independent executions (the 18 within-task cells, 15 own-tool demonstrations) gives them to
+a pool instead, so that it does not keep one core busy alone at the end of a run.  Workers
+are spawned, not forked: a fork would copy the test process's MuJoCo, EGL and thread state."""
 
 from __future__ import annotations
 

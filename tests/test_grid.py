@@ -191,6 +191,7 @@ def test_cut_last_line_is_repaired(tmp_path):
     assert results.cells_path.read_text().endswith("\n")
 
 
+@pytest.mark.xdist_group("ray")
 @pytest.mark.slow
 def test_ray_backend_equals_local_backend(tmp_path):
     pytest.importorskip("ray")

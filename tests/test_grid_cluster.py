@@ -26,6 +26,7 @@ def comparable(out: Path) -> list[dict]:
     return sorted(({k: r[k] for k in COMPARED} for r in records), key=lambda r: r["key"])
 
 
+@pytest.mark.xdist_group("ray")
 @pytest.mark.slow
 def test_cluster_run_killed_and_resumed_equals_the_local_pool(tmp_path):
     pytest.importorskip("ray")
