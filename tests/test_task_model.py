@@ -1,6 +1,10 @@
 """The DMP task model reproduces keyframe demonstrations; Plan validates and interpolates."""
 
+import fcntl
 import os
+import subprocess
+import sys
+import time
 
 import numpy as np
 import pytest
@@ -112,3 +116,41 @@ def test_a_plan_does_not_depend_on_the_callers_blas_threads(monkeypatch, tmp_pat
     with threadpool_limits(limits=1):
         one = task_model(demo).plan()
     assert many.poses.tobytes() == one.poses.tobytes()  # so a cached plan is right for anyone
+
+
+WAITING_PLANNER = """
+import sys
+import numpy as np
+from tooltransfer_env.skills.dmp import TaskModel
+keyframes = np.load(sys.argv[1])
+print("ready", flush=True)
+np.save(sys.argv[2], TaskModel(keyframes["poses"], keyframes["times"]).plan().poses)
+"""
+
+
+def test_a_plan_another_process_is_fitting_is_waited_for_not_fitted_again(tmp_path):
+    cache = tmp_path / "cache"
+    poses, times = demo_keyframes()
+    environment = {**os.environ, CACHE_ENV: str(cache)}
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setenv(CACHE_ENV, str(cache))
+        fitted = TaskModel(poses, times).plan()
+    (stored,) = _plans_in(cache)
+    stored.unlink()  # a miss again, and this process plays the one fitting it
+    np.savez(tmp_path / "keyframes.npz", poses=poses, times=times)
+    with open(stored.with_suffix(".lock"), "a") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        child = subprocess.Popen(
+            [sys.executable, "-c", WAITING_PLANNER, tmp_path / "keyframes.npz", tmp_path / "got"],
+            env=environment,
+            stdout=subprocess.PIPE,
+            text=True,
+        )
+        assert child.stdout.readline() == "ready\n"
+        time.sleep(0.5)  # the child missed the plan and waits for the lock (a fit takes > 1 s)
+        assert child.poll() is None
+        marked = fitted.poses.copy()
+        marked[:, :3] += 1.0  # a plan only a waiting reader can return
+        np.savez(stored, times=fitted.times, poses=marked)
+    assert child.wait(timeout=120) == 0
+    assert np.load(tmp_path / "got.npy").tobytes() == marked.tobytes()

@@ -12,17 +12,22 @@ grid worker, every run, every test).  A plan is a pure function of the keyframes
 and constraints, the DMP settings, the start and goal, and the versions of the packages doing
 the arithmetic, so :meth:`TaskModel.plan` keeps it in the user cache
 (``<cache>/plans/<sha256 of all of that>.npz``, :mod:`tooltransfer_env.cache`) and reads it
-back bit for bit; the DMP is fitted only when a plan is not there.
+back bit for bit; the DMP is fitted only when a plan is not there.  Processes that miss the
+same plan at once (a grid's workers starting together) take turns on a lock file beside it:
+one fits and writes the plan, the others wait and read it.
 """
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import hashlib
 import importlib.metadata
 import json
 import os
 import tempfile
 import zipfile
+from collections.abc import Iterator
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -107,12 +112,14 @@ class TaskModel:
         start_pose = None if start is None else geo.as_pose(start, "start pose")
         goal_pose = None if goal is None else geo.as_pose(goal, "goal pose")
         path = cache_dir() / "plans" / f"{self._digest(start_pose, goal_pose)}.npz"
-        try:
-            with np.load(path) as stored:
-                times, poses = stored["times"], stored["poses"]
-        except (OSError, EOFError, KeyError, ValueError, zipfile.BadZipFile):  # absent, damaged
-            times, poses = self._integrate(start_pose, goal_pose)
-            _store(path, times, poses)
+        stored = _load(path)
+        if stored is None:
+            with _turn(path):  # another process may be fitting this plan: wait for its file
+                stored = _load(path)
+                if stored is None:
+                    stored = self._integrate(start_pose, goal_pose)
+                    _store(path, *stored)
+        times, poses = stored
         return Plan(times - times[0], poses, self.keyframe_times, self.constraints)
 
     def _integrate(self, start: Array | None, goal: Array | None) -> tuple[Array, Array]:
@@ -161,6 +168,29 @@ class TaskModel:
         }
         digest.update(json.dumps(settings, sort_keys=True).encode())
         return digest.hexdigest()
+
+
+def _load(path: Path) -> tuple[Array, Array] | None:
+    """A cached plan's ``(times, poses)``, or None if the file is absent or damaged."""
+    try:
+        with np.load(path) as stored:
+            return stored["times"], stored["poses"]
+    except (OSError, EOFError, KeyError, ValueError, zipfile.BadZipFile):
+        return None
+
+
+@contextlib.contextmanager
+def _turn(path: Path) -> Iterator[None]:
+    """Hold the lock file ``<plan>.lock`` (blocking); without a writable cache, go on unlocked."""
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        lock = open(path.with_suffix(".lock"), "a")  # held for the with block below
+    except OSError:
+        yield
+        return
+    with lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)  # released when the file is closed
+        yield
 
 
 def _store(path: Path, times: Array, poses: Array) -> None:
