@@ -6,7 +6,9 @@ temporary directory and measures its wall time and the CPU time of the driver an
 what else runs).  Its limit is the physics: every cell's execution simulates ``steps`` control
 steps of ``frame_skip`` physics steps each, whose raw cost is measured per scene by replaying
 the controls of one execution in that scene with bare ``mj_step`` calls (the same physics,
-no controller, no Python between steps; CPU time, best of five).  Reported: executions per
+no controller, no Python between steps; CPU time, best of five).  The machine's speed drifts by
+tens of percent over minutes, so the price is taken before, between and after the runs, and
+each run is set against the mean of the two prices either side of it.  Reported: executions per
 CPU-second (per core), CPU seconds per execution, the raw physics seconds of one execution,
 their ratio (target ≤ 1.5), and the projected CPU hours of a 100,000-execution run.
 
@@ -82,14 +84,22 @@ def physics_step_seconds(task: str, tool: str, repeats: int = 5) -> float:
     return best / (len(controls) * env.frame_skip)
 
 
-def raw_physics_seconds(records: Iterable[dict]) -> float:
-    """Raw ``mj_step`` seconds of the executions in ``records`` (their ``steps``)."""
-    records = [r for r in records if r.get("status") == "ok"]
-    scenes = {(r["demo_task"], r["replacement_tool"]) for r in records}
-    per_step = {scene: physics_step_seconds(*scene) for scene in sorted(scenes)}
+Scene = tuple[str, str]
+"""(task, tool) of a scene whose physics is priced."""
+
+
+def step_prices(scenes: Iterable[Scene]) -> dict[Scene, float]:
+    """Seconds of one raw ``mj_step`` in each scene, priced now."""
+    return {scene: physics_step_seconds(*scene) for scene in sorted(set(scenes))}
+
+
+def raw_physics_seconds(records: Iterable[dict], prices: dict[Scene, float]) -> float:
+    """Raw ``mj_step`` seconds of the executions in ``records`` (their ``steps``) at ``prices``."""
     frame_skip = ToolTransferEnv().frame_skip
     return sum(
-        r["steps"] * frame_skip * per_step[r["demo_task"], r["replacement_tool"]] for r in records
+        r["steps"] * frame_skip * prices[r["demo_task"], r["replacement_tool"]]
+        for r in records
+        if r.get("status") == "ok"
     )
 
 
@@ -109,15 +119,13 @@ def _executions(records: Iterable[dict]) -> int:
 
 
 def throughput_rows(
-    wall: float, cpu: float, records: list[dict], label: str, physics: float | None = None
+    wall: float, cpu: float, records: list[dict], label: str, physics: float
 ) -> list[Row]:
     """Executions/s, cost per execution and its ratio to raw physics, and a 10⁵ projection.
 
-    ``physics``: raw ``mj_step`` seconds of one execution, if already priced (else priced here).
+    ``physics``: raw ``mj_step`` seconds of one execution.
     """
     executions = _executions(records)
-    if physics is None:
-        physics = raw_physics_seconds(records) / executions
     per_cpu_second = executions / cpu
     projected_hours = LARGE_RUN / per_cpu_second / 3600
     section = f"grid {label}"
@@ -138,22 +146,29 @@ def paper_grid() -> list[Row]:
     """The paper grid (324 executions, seed 0) on the local pool with 2 workers, twice.
 
     First with an empty user cache (a new machine: every DMP plan is fitted and integrated),
-    then again with the plans the first run left there (every later run of the grid).
+    then again with the plans the first run left there (every later run of the grid).  The
+    physics is priced before, between and after the two runs.
     """
+    args = grid.parse_args([])
+    replacements = grid.configuration(args)["replacements"]
+    scenes = [(task, tool) for task in args.tasks for tool in replacements]
+    prices = [step_prices(scenes)]
     runs = []
     with tempfile.TemporaryDirectory() as cache, _user_cache(Path(cache)):
         for label in ("paper (seed 0), empty cache", "paper (seed 0), plans cached"):
             with tempfile.TemporaryDirectory() as out:
                 runs.append((label, *run_grid(Path(out))))
-    # The two runs' records are the same cells with the same steps; one price for both keeps
-    # the machine's drift between two pricings out of the comparison.
-    records = runs[0][3]
-    physics = raw_physics_seconds(records) / _executions(records)
-    return [
-        row
-        for label, wall, cpu, records in runs
-        for row in throughput_rows(wall, cpu, records, label, physics)
-    ]
+            prices.append(step_prices(scenes))
+    rows = []
+    for (label, wall, cpu, records), before, after in zip(
+        runs, prices[:-1], prices[1:], strict=True
+    ):
+        bracket = {scene: (before[scene] + after[scene]) / 2 for scene in before}
+        physics = raw_physics_seconds(records, bracket) / _executions(records)
+        drift = raw_physics_seconds(records, after) / raw_physics_seconds(records, before) - 1
+        rows += throughput_rows(wall, cpu, records, label, physics)
+        rows.append(Row(f"grid {label}", "raw mj_step price drift over the run", 100 * drift, "%"))
+    return rows
 
 
 @contextlib.contextmanager
