@@ -22,7 +22,6 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
-import os
 import sys
 import tempfile
 import time
@@ -33,6 +32,7 @@ import mujoco
 import numpy as np
 from tqdm import tqdm
 
+from tooltransfer_env.cache import cache_at
 from tooltransfer_env.demos import demonstrate, execute_plan, task_model
 from tooltransfer_env.envs.tool_transfer import ToolTransferEnv
 from tooltransfer_env.tools import families, registry
@@ -183,7 +183,6 @@ def main(argv: Sequence[str] | None = None) -> None:
     )
     args = parser.parse_args(argv)
     cache = args.cache or Path(tempfile.mkdtemp(prefix="tooltransfer-family-check-"))
-    os.environ["TOOLTRANSFER_CACHE"] = str(cache)
     args.out.parent.mkdir(parents=True, exist_ok=True)
     # Index by index across the families, so a run cut short leaves every family sampled.
     members = [
@@ -195,7 +194,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     done = {check.name for check in checks}
     if args.table:
         members = [m for m in members if m.name in done]
-    with open(args.out, "a") as out:
+    with cache_at(cache), open(args.out, "a") as out:
         for member in tqdm(
             [m for m in members if m.name not in done], unit="tool", file=sys.stderr
         ):

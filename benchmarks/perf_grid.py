@@ -22,11 +22,10 @@ from __future__ import annotations
 import contextlib
 import io
 import json
-import os
 import resource
 import tempfile
 import time
-from collections.abc import Iterable, Iterator, Sequence
+from collections.abc import Iterable, Sequence
 from pathlib import Path
 
 import mujoco
@@ -34,7 +33,7 @@ import numpy as np
 
 from tooltransfer_env.benchmarks import grid
 from tooltransfer_env.benchmarks.perf import SEED, Row
-from tooltransfer_env.cache import CACHE_ENV
+from tooltransfer_env.cache import cache_at
 from tooltransfer_env.demos import demonstrate, plan_targets, task_model
 from tooltransfer_env.envs.tool_transfer import ToolTransferEnv
 
@@ -154,7 +153,7 @@ def paper_grid() -> list[Row]:
     scenes = [(task, tool) for task in args.tasks for tool in replacements]
     prices = [step_prices(scenes)]
     runs = []
-    with tempfile.TemporaryDirectory() as cache, _user_cache(Path(cache)):
+    with tempfile.TemporaryDirectory() as cache, cache_at(Path(cache)):
         for label in ("paper (seed 0), empty cache", "paper (seed 0), plans cached"):
             with tempfile.TemporaryDirectory() as out:
                 runs.append((label, *run_grid(Path(out))))
@@ -169,20 +168,6 @@ def paper_grid() -> list[Row]:
         rows += throughput_rows(wall, cpu, records, label, physics)
         rows.append(Row(f"grid {label}", "raw mj_step price drift over the run", 100 * drift, "%"))
     return rows
-
-
-@contextlib.contextmanager
-def _user_cache(path: Path) -> Iterator[None]:
-    """Point this process and the workers it starts at the user cache ``path``."""
-    before = os.environ.get(CACHE_ENV)
-    os.environ[CACHE_ENV] = str(path)
-    try:
-        yield
-    finally:
-        if before is None:
-            del os.environ[CACHE_ENV]
-        else:
-            os.environ[CACHE_ENV] = before
 
 
 if __name__ == "__main__":  # this section alone: python -m tooltransfer_env.benchmarks.perf_grid

@@ -9,7 +9,9 @@ The directory is ``$TOOLTRANSFER_CACHE``, else ``$XDG_CACHE_HOME/tooltransfer_en
 
 from __future__ import annotations
 
+import contextlib
 import os
+from collections.abc import Iterator
 from pathlib import Path
 
 CACHE_ENV = "TOOLTRANSFER_CACHE"
@@ -21,3 +23,17 @@ def cache_dir() -> Path:
         return Path(os.environ[CACHE_ENV])
     base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
     return Path(base) / "tooltransfer_env"
+
+
+@contextlib.contextmanager
+def cache_at(path: Path) -> Iterator[None]:
+    """Point this process, and the processes it starts, at the user cache ``path`` for a while."""
+    before = os.environ.get(CACHE_ENV)
+    os.environ[CACHE_ENV] = str(path)
+    try:
+        yield
+    finally:
+        if before is None:
+            del os.environ[CACHE_ENV]
+        else:
+            os.environ[CACHE_ENV] = before
