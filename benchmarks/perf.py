@@ -124,6 +124,7 @@ SECTIONS: list[str] = [
     "tooltransfer_env.benchmarks.perf_oracle:own_plan_execution",
     "tooltransfer_env.benchmarks.perf_envs:env_step_cost",
     "tooltransfer_env.benchmarks.perf_grid:paper_grid",
+    "tooltransfer_env.benchmarks.perf_grid:physics_split",
 ]
 """The sections run, in order; each ``"module:function"`` returns a list of :class:`Row`."""
 

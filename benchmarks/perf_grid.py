@@ -15,6 +15,11 @@ their ratio (target ≤ 1.5), and the projected CPU hours of a 100,000-execution
 The grid's cost includes everything a cell needs: demonstrating and planning, collecting the
 correction matrix (oracle episodes, simulated too but not counted as the cell's physics),
 fitting the learners, and the execution itself.
+
+:func:`physics_split` is the measure the machine's drift cannot hide: the same grid's units
+run one after another in this process, every ``mj_step`` call timed, so the physics the grid
+really simulates (distinct executions and correction episodes) and everything else come out of
+one run; the physics alone, spread over two cores, is the floor of the grid's wall time.
 """
 
 from __future__ import annotations
@@ -25,13 +30,14 @@ import json
 import resource
 import tempfile
 import time
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Iterator, Sequence
 from pathlib import Path
 
 import mujoco
 import numpy as np
 
-from tooltransfer_env.benchmarks import grid
+from tooltransfer_env.benchmarks import grid, pipeline, worker_cache
+from tooltransfer_env.benchmarks.cells import make_units
 from tooltransfer_env.benchmarks.perf import SEED, Row
 from tooltransfer_env.cache import cache_at
 from tooltransfer_env.demos import demonstrate, plan_targets, task_model
@@ -170,7 +176,65 @@ def paper_grid() -> list[Row]:
     return rows
 
 
+@contextlib.contextmanager
+def _timed_mj_step() -> Iterator[list[float]]:
+    """Count the CPU seconds spent in ``mujoco.mj_step`` (a one-item list) in the block."""
+    step, spent = mujoco.mj_step, [0.0]
+
+    def timed(*arguments: object) -> None:
+        start = time.process_time()
+        step(*arguments)
+        spent[0] += time.process_time() - start
+
+    mujoco.mj_step = timed
+    try:
+        yield spent
+    finally:
+        mujoco.mj_step = step
+
+
+def physics_split() -> list[Row]:
+    """The paper grid's units in this process, plans cached: CPU s in ``mj_step`` and the rest."""
+    args = grid.parse_args([])
+    config = grid.configuration(args)
+    units = make_units(
+        args.protocol,
+        tuple(args.tasks),
+        tuple(args.sources),
+        tuple(config["replacements"]),
+        tuple(args.learners),
+        tuple(config["seeds"]),
+    )
+    with tempfile.TemporaryDirectory() as scratch:
+        jobs = [
+            pipeline.UnitJob(unit, args.teacher, args.randomize, Path(scratch) / "unused.npz")
+            for unit in units
+        ]
+        worker_cache.clear()  # nothing executed before counts
+        for unit in units:  # plans made (or read) and scenes compiled before the timing
+            for task in (unit.correction_task, *unit.demo_tasks):
+                worker_cache.plan(task, unit.source_tool, unit.seed, args.randomize)
+                worker_cache.env(task, unit.replacement_tool, args.randomize)
+        with _timed_mj_step() as physics:
+            start = time.process_time()
+            for job in jobs:
+                for _ in pipeline.run_unit(job):
+                    pass
+            total = time.process_time() - start
+    section = "grid paper (seed 0), one process"
+    return [
+        Row(section, "CPU s in mj_step", physics[0], "s"),
+        Row(section, "CPU s of everything else", total - physics[0], "s"),
+        Row(
+            section,
+            f"physics alone on {WORKERS} cores: the wall floor",
+            physics[0] / WORKERS,
+            "s",
+        ),
+    ]
+
+
 if __name__ == "__main__":  # this section alone: python -m tooltransfer_env.benchmarks.perf_grid
     from tooltransfer_env.benchmarks.perf import format_table
 
-    print(format_table(paper_grid()))
+    print(format_table(paper_grid() + physics_split()))
