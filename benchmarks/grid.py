@@ -312,9 +312,9 @@ def run(args: argparse.Namespace) -> Path:
         return _run(args, config)
 
 
-def _run(args: argparse.Namespace, config: dict[str, Any]) -> Path:
-    results = ResultsDir(args.out, config)
-    units = make_units(
+def units_of(args: argparse.Namespace, config: dict[str, Any]) -> list[Unit]:
+    """The units of the grid that ``args`` and its ``configuration(args)`` describe."""
+    return make_units(
         args.protocol,
         tuple(args.tasks),
         tuple(args.sources),
@@ -322,6 +322,11 @@ def _run(args: argparse.Namespace, config: dict[str, Any]) -> Path:
         tuple(args.learners),
         tuple(config["seeds"]),
     )
+
+
+def _run(args: argparse.Namespace, config: dict[str, Any]) -> Path:
+    results = ResultsDir(args.out, config)
+    units = units_of(args, config)
     finished = results.finished_keys()
     videos = video_paths(units, args.videos, results.path / "videos")
     jobs = [

@@ -37,7 +37,6 @@ import mujoco
 import numpy as np
 
 from tooltransfer_env.benchmarks import grid, pipeline, worker_cache
-from tooltransfer_env.benchmarks.cells import make_units
 from tooltransfer_env.benchmarks.perf import SEED, Row
 from tooltransfer_env.cache import cache_at
 from tooltransfer_env.demos import demonstrate, plan_targets, task_model
@@ -196,15 +195,7 @@ def _timed_mj_step() -> Iterator[list[float]]:
 def physics_split() -> list[Row]:
     """The paper grid's units in this process, plans cached: CPU s in ``mj_step`` and the rest."""
     args = grid.parse_args([])
-    config = grid.configuration(args)
-    units = make_units(
-        args.protocol,
-        tuple(args.tasks),
-        tuple(args.sources),
-        tuple(config["replacements"]),
-        tuple(args.learners),
-        tuple(config["seeds"]),
-    )
+    units = grid.units_of(args, grid.configuration(args))
     with tempfile.TemporaryDirectory() as scratch:
         jobs = [
             pipeline.UnitJob(unit, args.teacher, args.randomize, Path(scratch) / "unused.npz")
