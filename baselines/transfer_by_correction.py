@@ -231,8 +231,7 @@ class TransferByCorrection:
     def _fit_linear(
         corrections: CorrectionMatrix, rows: NDArray[np.intp], rng: np.random.Generator
     ) -> ModelFit[LinearParameters]:
-        translations, rotations = PaperTransform.differences(corrections)
-        model = LinearModel(translations[rows], rotations[rows])
+        model = linear_model(corrections, rows)
         result = ransac(model, rows.size, rng)
         if isinstance(result, RansacFailure):
             return ModelFit("linear", result.iterations, result.reason)
@@ -245,11 +244,7 @@ class TransferByCorrection:
         self, corrections: CorrectionMatrix, rows: NDArray[np.intp], rng: np.random.Generator
     ) -> ModelFit[RotationParameters]:
         original = corrections.original[rows]
-        origins = geo.rotate(
-            geo.conjugate(original[:, 3:]), corrections.corrected[rows, :3] - original[:, :3]
-        )
-        _, rotations = PaperTransform.differences(corrections)
-        model = RotationModel(origins, rotations[rows], self.min_rotation, self.max_radius)
+        model = rotation_model(corrections, rows, self.min_rotation, self.max_radius)
         result = ransac(model, rows.size, rng)
         if isinstance(result, RansacFailure):
             return ModelFit("rotation", result.iterations, result.reason)
@@ -260,6 +255,27 @@ class TransferByCorrection:
         mean_original = geo.average_quaternions(original[result.inliers, 3:])
         t_hat = geo.rotate(mean_original, translation)
         return _model_fit("rotation", result, rows, delta, t_hat, geo.canonical(r_hat))
+
+
+def linear_model(corrections: CorrectionMatrix, rows: NDArray[np.intp]) -> LinearModel:
+    """The linear model (Sec. 4.2) over the corrections ``rows``, before RANSAC."""
+    translations, rotations = PaperTransform.differences(corrections)
+    return LinearModel(translations[rows], rotations[rows])
+
+
+def rotation_model(
+    corrections: CorrectionMatrix,
+    rows: NDArray[np.intp],
+    min_rotation: float = DEFAULT_MIN_ROTATION,
+    max_radius: float = DEFAULT_MAX_RADIUS,
+) -> RotationModel:
+    """The rotational model (Sec. 4.3, fixed-point form) over the corrections ``rows``."""
+    original = corrections.original[rows]
+    origins = geo.rotate(
+        geo.conjugate(original[:, 3:]), corrections.corrected[rows, :3] - original[:, :3]
+    )
+    _, rotations = PaperTransform.differences(corrections)
+    return RotationModel(origins, rotations[rows], min_rotation, max_radius)
 
 
 def _model_fit(

@@ -5,9 +5,10 @@ collects one correction matrix per (task, source tool, replacement tool, seed) f
 (default: the benchmark's default teacher), scores the plan through its confirmed poses
 (:mod:`tooltransfer_env.competence`), measures the matrix's structure
 (:mod:`tooltransfer_env.correction_structure`) and prints two markdown tables: performance per
-cell and seed, and the structure of each task's constrained rows.  The matrices are saved under
-``--out`` (``<task>-<source>-<replacement>-<seed>.npz``) for the correction figure
-(:mod:`tooltransfer_env.benchmarks.correction_figure`).
+cell and seed, and the structure of each task's constrained rows - with, for a teacher
+profile, the fixed-point residual its Eq. 3 noise alone would leave on the same rows.  The
+matrices are saved under ``--out`` (``<task>-<source>-<replacement>-<seed>.npz``) for the
+correction figure (:mod:`tooltransfer_env.benchmarks.correction_figure`).
 """
 
 from __future__ import annotations
@@ -24,9 +25,19 @@ from tqdm import tqdm
 
 from tooltransfer_env import tools
 from tooltransfer_env.competence import competence
-from tooltransfer_env.correction_structure import ConstraintStructure, correction_structure
+from tooltransfer_env.correction_structure import (
+    ConstraintStructure,
+    constraint_rows,
+    correction_structure,
+    fixed_point_noise_floor,
+)
 from tooltransfer_env.tasks.base import SUCCESS_THRESHOLD
-from tooltransfer_env.teachers import DEFAULT_TEACHER, load_teacher
+from tooltransfer_env.teachers import (
+    DEFAULT_TEACHER,
+    TEACHER_PROFILES,
+    load_teacher,
+    teacher_settings,
+)
 
 TASK_CONSTRAINT = {"hook": "orientation", "sweep": "position", "hammer": "position"}
 """The constraint type of each task's constrained keyframes (its waypoints' labels)."""
@@ -42,6 +53,9 @@ class CellResult:
     seed: int
     performance: float
     structure: ConstraintStructure
+    noise_floor_mm: float
+    """The fixed-point residual the teacher's noise alone leaves on these rows (NaN unless
+    the teacher is a profile, whose noise is known)."""
 
 
 def within_task_cells() -> list[tuple[str, str, str]]:
@@ -55,9 +69,20 @@ def run_cell(task: str, source: str, replacement: str, seed: int, teacher: str, 
         result = competence(task, source, replacement, seed, teacher)
     if out is not None:
         result.matrix.save(out / f"{task}-{source}-{replacement}-{seed}.npz")
+    constraint = TASK_CONSTRAINT[task]
     structure = {entry.constraint: entry for entry in correction_structure(result.matrix)}
+    floor = float("nan")
+    if teacher in TEACHER_PROFILES:
+        settings = teacher_settings(teacher)
+        rows = constraint_rows(result.matrix, constraint)
+        floor = fixed_point_noise_floor(
+            result.matrix.original[rows],
+            result.matrix.corrected[rows],
+            settings.position_sigma,
+            settings.rotation_sigma,
+        )
     return CellResult(
-        task, source, replacement, seed, result.performance, structure[TASK_CONSTRAINT[task]]
+        task, source, replacement, seed, result.performance, structure[constraint], floor
     )
 
 
@@ -69,7 +94,7 @@ def cell_line(result: CellResult) -> str:
         f"performance {result.performance:.2f}; {entry.constraint} rows: rotation spread "
         f"{entry.rotation_spread_deg:.1f}°, translation spread {entry.translation_spread_mm:.1f}"
         f" mm (orthogonal {entry.orthogonal_spread_mm:.1f}), fixed-point residual "
-        f"{entry.fixed_point_residual_mm:.1f} mm"
+        f"{entry.fixed_point_residual_mm:.1f} mm (noise alone {result.noise_floor_mm:.1f})"
     )
 
 
@@ -92,7 +117,11 @@ def competence_table(results: list[CellResult], seeds: list[int]) -> str:
 
 
 def structure_table(results: list[CellResult]) -> str:
-    """Markdown: per task, the mean [min, max] structure of its constrained rows."""
+    """Markdown: per task, the mean [min, max] structure of its constrained rows.
+
+    The last column is the residual expected from the teacher's noise alone on the same
+    rows (:func:`~tooltransfer_env.correction_structure.fixed_point_noise_floor`).
+    """
     columns = (
         ("rotation spread (°)", "rotation_spread_deg"),
         ("translation spread, 1st axis (mm)", "translation_spread_mm"),
@@ -100,17 +129,26 @@ def structure_table(results: list[CellResult]) -> str:
         ("fixed-point residual (mm)", "fixed_point_residual_mm"),
     )
     lines = [
-        "| task | rows | matrices | " + " | ".join(name for name, _ in columns) + " |",
-        "|---|---|---:|" + "---|" * len(columns),
+        "| task | rows | matrices | "
+        + " | ".join(name for name, _ in columns)
+        + " | residual from the noise alone (mm) |",
+        "|---|---|---:|" + "---|" * (len(columns) + 1),
     ]
     for task in tools.TASKS:
-        entries = [r.structure for r in results if r.task == task]
-        cells = []
-        for _, name in columns:
-            values = np.array([getattr(e, name) for e in entries])
-            cells.append(f"{values.mean():.1f} [{values.min():.1f}, {values.max():.1f}]")
-        lines.append(f"| {task} | {TASK_CONSTRAINT[task]} | {len(entries)} | {' | '.join(cells)} |")
+        mine = [r for r in results if r.task == task]
+        cells = [
+            _mean_range(np.array([getattr(r.structure, name) for r in mine])) for _, name in columns
+        ]
+        cells.append(_mean_range(np.array([r.noise_floor_mm for r in mine])))
+        lines.append(f"| {task} | {TASK_CONSTRAINT[task]} | {len(mine)} | {' | '.join(cells)} |")
     return "\n".join(lines)
+
+
+def _mean_range(values: np.ndarray) -> str:
+    """``mean [min, max]`` to 0.1, or ``-`` when nothing was measured."""
+    if np.isnan(values).all():
+        return "-"
+    return f"{np.nanmean(values):.1f} [{np.nanmin(values):.1f}, {np.nanmax(values):.1f}]"
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -6,7 +6,13 @@ prints two Markdown tables, both read from the tools at run time:
 * the suite (:mod:`tooltransfer_env.synthetic`): per held tool, the linear model's rotation
   and translation error on Fig. 3a matrices, the rotational model's centre error on Fig. 3b
   matrices, how often best-fit picks the generating model, and how many uncorrected rows
-  entered a consensus set (the paper omits them, Sec. 4.1);
+  entered a consensus set (the paper omits them, Sec. 4.1).  Beside each error, "known rows"
+  is the same model fitted to exactly the matrix's consistent rows (corrected, not wrong
+  grabs) without RANSAC: what the noise leaves when the inliers are known, so the gap to it
+  is what RANSAC's choice of inliers costs.  For the centre, "bound" is the Cramér-Rao bound
+  of those rows under the matrix's noise
+  (:func:`tooltransfer_env.correction_structure.fixed_point_centre_bound`): no unbiased
+  estimate from them is closer on average;
 * the rays of Eq. 13: the paper's robot cast them along its gripper's x axis, the direction
   in which its tools stuck out of the fingers; ours is the TCP's approach axis +z (the
   ``gripper_base`` body of ``models/jaco2/jaco2.xml``: +z = approach, fingers close along y).
@@ -20,14 +26,21 @@ from __future__ import annotations
 
 import argparse
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from tqdm import tqdm
 
 from tooltransfer_env import geometry as geo
 from tooltransfer_env import synthetic, tools
-from tooltransfer_env.baselines.transfer_by_correction import TransferByCorrection, TransferFit
+from tooltransfer_env.baselines.ransac import DegenerateSampleError
+from tooltransfer_env.baselines.transfer_by_correction import (
+    TransferByCorrection,
+    TransferFit,
+    linear_model,
+    rotation_model,
+)
+from tooltransfer_env.correction_structure import fixed_point_centre_bound
 
 RAY_AXIS = np.array([0.0, 0.0, 1.0])
 """Our gripper's counterpart of the paper's x axis: the TCP approach axis."""
@@ -50,19 +63,30 @@ class MatrixResult:
     """Millimetres between the rotational centre and the true one (Fig. 3b only)."""
     uncorrected_in_consensus: bool
     """Whether any uncorrected row is an inlier of either model."""
+    known_rows: KnownRowsErrors
+    """The same errors of the model fitted to exactly the consistent rows."""
+
+
+@dataclass(frozen=True)
+class KnownRowsErrors:
+    """A model's errors when fitted to exactly the consistent rows (None: it cannot be)."""
+
+    linear_rotation_error: float | None = None
+    linear_translation_error: float | None = None
+    centre_error: float | None = None
+    centre_bound: float | None = None
+    """The Cramér-Rao bound (RMS, mm) of the centre from the consistent rows (Fig. 3b)."""
 
 
 def evaluate(matrix: synthetic.SyntheticMatrix, seed: int = 0) -> MatrixResult:
     """Fit best-fit to ``matrix`` and measure its models against the truth."""
     fit: TransferFit = TransferByCorrection("best-fit", seed=seed).fit_models(matrix.corrections)
-    rotation_error = translation_error = centre_error = None
+    errors = KnownRowsErrors()
     linear, rotation = fit.linear, fit.rotation
     if matrix.structure == "orientation" and linear is not None and linear.fitted:
-        rotation_error = float(np.degrees(geo.quat_angle(linear.r_hat, matrix.true_r_hat)))
-        translation_error = float(1e3 * np.linalg.norm(linear.t_hat - matrix.true_t_hat))
+        errors = _linear_errors(matrix, linear.t_hat, linear.r_hat)
     if matrix.structure == "tooltip" and rotation is not None and rotation.fitted:
-        offset = rotation.parameters.centre - matrix.true_centre
-        centre_error = float(1e3 * np.linalg.norm(offset))
+        errors = _centre_error(matrix, rotation.parameters.centre)
     inliers = [m.inliers for m in (linear, rotation) if m is not None and m.fitted]
     uncorrected = set(matrix.uncorrected.tolist())
     in_consensus = any(uncorrected & set(rows.tolist()) for rows in inliers)
@@ -70,11 +94,51 @@ def evaluate(matrix: synthetic.SyntheticMatrix, seed: int = 0) -> MatrixResult:
         matrix.structure,
         matrix.tool,
         fit.chosen,
-        rotation_error,
-        translation_error,
-        centre_error,
+        errors.linear_rotation_error,
+        errors.linear_translation_error,
+        errors.centre_error,
         in_consensus,
+        known_rows_errors(matrix),
     )
+
+
+def known_rows_errors(matrix: synthetic.SyntheticMatrix) -> KnownRowsErrors:
+    """The generating model fitted to exactly ``matrix``'s consistent rows, without RANSAC."""
+    rows = matrix.consistent
+    if matrix.structure == "orientation":
+        if rows.size == 0:
+            return KnownRowsErrors()
+        model = linear_model(matrix.corrections, rows)
+        everything = np.arange(rows.size)
+        t_hat, r_hat = model.sample(model.fit(everything), everything)
+        return _linear_errors(matrix, t_hat, r_hat)
+    if rows.size < rotation_model(matrix.corrections, rows).sample_size:
+        return KnownRowsErrors()
+    corrections, settings = matrix.corrections, matrix.settings
+    bound = fixed_point_centre_bound(
+        corrections.original[rows],
+        corrections.corrected[rows],
+        settings.position_sigma,
+        settings.rotation_sigma,
+    )
+    try:
+        parameters = rotation_model(corrections, rows).fit(np.arange(rows.size))
+    except DegenerateSampleError:
+        return KnownRowsErrors(centre_bound=bound)
+    return replace(_centre_error(matrix, parameters.centre), centre_bound=bound)
+
+
+def _linear_errors(matrix: synthetic.SyntheticMatrix, t_hat, r_hat) -> KnownRowsErrors:
+    """Degrees and millimetres between a linear transform and the matrix's true one."""
+    return KnownRowsErrors(
+        linear_rotation_error=float(np.degrees(geo.quat_angle(r_hat, matrix.true_r_hat))),
+        linear_translation_error=float(1e3 * np.linalg.norm(t_hat - matrix.true_t_hat)),
+    )
+
+
+def _centre_error(matrix: synthetic.SyntheticMatrix, centre) -> KnownRowsErrors:
+    """Millimetres between a rotational centre and the matrix's true one."""
+    return KnownRowsErrors(centre_error=float(1e3 * np.linalg.norm(centre - matrix.true_centre)))
 
 
 GENERATING_MODEL = {"orientation": "linear", "tooltip": "rotation"}
@@ -90,12 +154,12 @@ def _stat(values: Sequence[float | None]) -> str:
 
 
 def suite_table(results: Sequence[MatrixResult]) -> str:
-    """The per-tool Markdown table of the suite."""
+    """The per-tool Markdown table of the suite (errors as median / p90)."""
     lines = [
-        "| tool | Fig. 3a n | linear rot. err ° (median / p90) | linear transl. err mm "
-        "| best-fit = linear | Fig. 3b n | rotation centre err mm | best-fit = rotation "
-        "| uncorrected rows in a consensus set |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| tool | Fig. 3a n | linear rot. err ° | known rows | linear transl. err mm "
+        "| known rows | best-fit = linear | Fig. 3b n | rotation centre err mm | known rows "
+        "| bound | best-fit = rotation | uncorrected rows in a consensus set |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     tool_names = dict.fromkeys(result.tool for result in results)
     for tool in [*tool_names, "all"]:
@@ -104,8 +168,12 @@ def suite_table(results: Sequence[MatrixResult]) -> str:
         b = [r for r in mine if r.structure == "tooltip"]
         lines.append(
             f"| {tool} | {len(a)} | {_stat([r.linear_rotation_error for r in a])} "
-            f"| {_stat([r.linear_translation_error for r in a])} | {_share(a)} "
-            f"| {len(b)} | {_stat([r.centre_error for r in b])} | {_share(b)} "
+            f"| {_stat([r.known_rows.linear_rotation_error for r in a])} "
+            f"| {_stat([r.linear_translation_error for r in a])} "
+            f"| {_stat([r.known_rows.linear_translation_error for r in a])} | {_share(a)} "
+            f"| {len(b)} | {_stat([r.centre_error for r in b])} "
+            f"| {_stat([r.known_rows.centre_error for r in b])} "
+            f"| {_stat([r.known_rows.centre_bound for r in b])} | {_share(b)} "
             f"| {sum(r.uncorrected_in_consensus for r in mine)} of {len(mine)} |"
         )
     return "\n".join(lines)
@@ -177,15 +245,25 @@ def main(argv: Sequence[str] | None = None) -> None:
         "--per-cell", type=int, default=20, help="matrices per (tool, task, structure)"
     )
     parser.add_argument("--seed", type=int, default=0, help="seed of the suite's generator")
+    parser.add_argument(
+        "--jitter",
+        type=float,
+        default=float(np.degrees(synthetic.JITTER)),
+        help="per-axis std (deg) of the keyframes' orientations about the matrix's one "
+        "orientation (default %(default)s; 0: Fig. 3a's positions lie exactly on a line)",
+    )
     args = parser.parse_args(argv)
-    if args.per_cell < 1 or args.seed < 0:
-        parser.error(f"--per-cell must be >= 1 and --seed >= 0; got {args.per_cell}, {args.seed}")
+    if args.per_cell < 1 or args.seed < 0 or args.jitter < 0:
+        parser.error(
+            "--per-cell must be >= 1, --seed and --jitter >= 0; "
+            f"got {args.per_cell}, {args.seed}, {args.jitter}"
+        )
     total = 2 * len(tools.BUILTIN_TOOLS) * len(synthetic.TASKS) * args.per_cell
-    matrices = synthetic.suite(args.seed, args.per_cell)
+    matrices = synthetic.suite(args.seed, args.per_cell, jitter=np.radians(args.jitter))
     results = [evaluate(m) for m in tqdm(matrices, total=total, desc="synthetic suite")]
     print(
         f"## Synthetic Fig. 3 suite (seed {args.seed}, {args.per_cell} per tool, task and "
-        "structure)\n"
+        f"structure, keyframe jitter {args.jitter:g}°)\n"
     )
     print(suite_table(results))
     print("\n## Eq. 13's ray along the TCP approach axis +z (the paper's gripper x axis)\n")

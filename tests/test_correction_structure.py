@@ -4,7 +4,13 @@ import numpy as np
 import pytest
 
 from tooltransfer_env import geometry as geo
-from tooltransfer_env.correction_structure import correction_structure, structure_columns
+from tooltransfer_env.correction_structure import (
+    _fixed_point_system,
+    correction_structure,
+    fixed_point_centre_bound,
+    fixed_point_noise_floor,
+    structure_columns,
+)
 from tooltransfer_env.corrections import CorrectionMatrix
 from tooltransfer_env.demos import demonstrate, task_model
 from tooltransfer_env.envs.tool_transfer import ToolTransferEnv
@@ -55,6 +61,68 @@ def test_poses_revolving_about_a_tool_point_is_fig_3b():
     noisy[:, :3] += RNG.normal(0.0, 0.003, (COUNT, 3))
     entry = by_type(CorrectionMatrix(original, noisy, constraints=constraints))["position"]
     assert 1.0 < entry.fixed_point_residual_mm < 6.0  # the noise, less the fitted freedom
+
+
+def revolving_rows(count, largest_turn):
+    """Rows whose EE revolves by up to ``largest_turn`` about a tool point off every axis."""
+    original = attempted(count)
+    point_on_tool = np.array([0.05, -0.12, 0.16])
+    point_in_attempted = np.array([-0.03, 0.06, 0.19])
+    turns = geo.quat_from_axis_angle(
+        RNG.normal(size=(count, 3)), RNG.uniform(-largest_turn, largest_turn, count)
+    )
+    relative_position = point_in_attempted - geo.rotate(turns, point_on_tool)
+    return original, geo.compose(original, geo.make_pose(relative_position, turns))
+
+
+def eq3_noise(poses, position_sigma, rotation_sigma):
+    """Eq. 3 as a teacher adds it: world-frame position, a world-frame turn about the EE."""
+    turn = geo.quat_from_rotvec(RNG.normal(0.0, rotation_sigma, (len(poses), 3)))
+    return geo.make_pose(
+        poses[:, :3] + RNG.normal(0.0, position_sigma, (len(poses), 3)),
+        geo.multiply(turn, poses[:, 3:]),
+    )
+
+
+@pytest.mark.parametrize("count", [4, 9])
+def test_the_noise_floor_is_the_residual_that_sampled_noise_leaves(count):
+    original, exact = revolving_rows(count, np.radians(20.0))
+    constraints = ("position",) * count
+    sigmas = 0.003, np.radians(1.5)
+    floor = fixed_point_noise_floor(original, exact, *sigmas)
+    residuals = [
+        by_type(CorrectionMatrix(original, eq3_noise(exact, *sigmas), constraints=constraints))[
+            "position"
+        ].fixed_point_residual_mm
+        for _ in range(600)
+    ]
+    sampled = np.sqrt(np.mean(np.square(residuals)))
+    assert abs(floor - sampled) < 0.05 * sampled, (floor, sampled)
+    assert floor > 2.0  # the 16 cm lever arm turns 1.5° into millimetres
+    assert fixed_point_noise_floor(original, exact, 0.0, 0.0) == 0.0
+    assert np.isnan(fixed_point_noise_floor(original[:2], exact[:2], *sigmas))
+
+
+def test_no_estimate_of_the_centre_beats_its_bound_and_least_squares_comes_close():
+    original, exact = revolving_rows(8, np.radians(30.0))
+    sigmas = 0.003, np.radians(1.5)
+    bound = fixed_point_centre_bound(original, exact, *sigmas)
+    true_centre = np.array([-0.03, 0.06, 0.19])
+    errors = [
+        _fixed_point_system(original, eq3_noise(exact, *sigmas))[2][3:] - true_centre
+        for _ in range(600)
+    ]
+    sampled = 1e3 * np.sqrt(np.mean(np.sum(np.square(errors), axis=1)))
+    assert 0.9 * bound < sampled < 1.5 * bound, (bound, sampled)
+    wider = fixed_point_centre_bound(*revolving_rows(8, np.radians(90.0)), *sigmas)
+    assert wider < 0.6 * bound  # rows revolving farther apart pin the centre closer
+    one_axis = geo.quat_from_axis_angle([0.0, 0.0, 1.0], np.linspace(-0.5, 0.5, 8))
+    assert (
+        fixed_point_centre_bound(
+            original, geo.compose(original, geo.make_pose(np.zeros((8, 3)), one_axis)), *sigmas
+        )
+        == np.inf
+    )  # the centre slides along the axis
 
 
 def test_only_corrected_rows_count_and_too_few_rows_give_nan():

@@ -69,6 +69,15 @@ def test_paper_noise_slice_meets_the_suite_bounds(paper_noise_results):
     assert None not in rotation_errors
     assert np.median(rotation_errors) < 1.5 and np.median(translation_errors) < 5.0
     assert len(centre_errors) >= 0.9 * len(tooltip) and np.median(centre_errors) < 25.0
+    # The rotational model's centre is about as close as the rows allow (their Cramér-Rao
+    # bound), and the bound itself is far above the 5 mm the suite once aimed at.
+    bounded = [r for r in tooltip if r.centre_error is not None and r.known_rows.centre_bound]
+    ratios = [r.centre_error / r.known_rows.centre_bound for r in bounded]
+    bounds = [r.known_rows.centre_bound for r in bounded]
+    assert len(bounded) >= 0.9 * len(tooltip)
+    assert np.median(ratios) < 1.5 and np.median(bounds) > 8.0
+    known = [r.known_rows.linear_translation_error for r in orientation]
+    assert np.median(known) <= np.median(translation_errors)  # RANSAC drops consistent rows
     picks = [r.chosen == GENERATING_MODEL[r.structure] for r in paper_noise_results]
     assert np.mean(picks) >= 0.9
     assert not any(r.uncorrected_in_consensus for r in paper_noise_results)

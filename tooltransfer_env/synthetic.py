@@ -72,6 +72,8 @@ class SyntheticMatrix:
     """Eq. 4's r̂ of the true transform (the shared rotation of Fig. 3a)."""
     true_centre: Array
     """The source tooltip in the original EE frame: Fig. 3b's centre of rotation (m)."""
+    settings: TeacherSettings
+    """The teacher settings whose noise and wrong grabs the matrix carries."""
 
     @property
     def uncorrected(self) -> NDArray[np.intp]:
@@ -155,6 +157,7 @@ def synthetic_matrix(
         true_t_hat,
         offset[3:].copy(),
         tools.get(source_tool).tooltip_in_tcp(task)[:3].copy(),
+        settings,
     )
 
 
