@@ -111,6 +111,43 @@ def transform_error(
     return float(position.mean() * 1e3), float(np.degrees(angle).mean())
 
 
+@dataclass(frozen=True)
+class TooltipError:
+    """Where a transformed plan puts the replacement tool's tooltip, against the source's.
+
+    A transform can be right at the keyframes it was corrected on and wrong elsewhere (Eq. 4
+    adds t̂ in the world, so it holds only at the corrected keyframes' orientation): these
+    say which.
+    """
+
+    keyframes_mm: float | None
+    """Largest tooltip distance (mm) at the plan's constrained keyframes (None if none)."""
+    max_mm: float
+    """Largest tooltip distance (mm) over the whole plan."""
+    max_at_s: float
+    """Plan time (s) of that largest distance."""
+
+
+def tooltip_error(
+    applied: np.ndarray, plan: Plan, source_tooltip: np.ndarray, replacement_tooltip: np.ndarray
+) -> TooltipError:
+    """The replacement tooltip under ``applied`` against the source tooltip under ``plan``.
+
+    The tooltips are the demo task's, each in its tool's TCP frame.
+    """
+    placed = geo.compose(applied, replacement_tooltip)[:, :3]
+    wanted = geo.compose(plan.poses, source_tooltip)[:, :3]
+    distance = 1e3 * np.linalg.norm(placed - wanted, axis=1)
+    constrained = [
+        int(np.argmin(np.abs(plan.times - time)))
+        for time, constraint in zip(plan.keyframe_times, plan.constraints, strict=False)
+        if constraint != "free"
+    ]
+    worst = int(np.argmax(distance))
+    at_keyframes = float(distance[constrained].max()) if constrained else None
+    return TooltipError(at_keyframes, float(distance[worst]), float(plan.times[worst]))
+
+
 def _diagnostics(transform: Any) -> Any:
     """A transform's diagnostics as JSON-ready data (a user's transform may have none)."""
     diagnostics = to_jsonable(getattr(transform, "diagnostics", {}))
@@ -350,6 +387,12 @@ def _run_unit(job: UnitJob) -> Iterator[Event]:
                 result = _recorded_execution(job, demo_task, transformed, video)
                 common["video"] = str(video)
             mm, deg = transform_error(applied, plan, true_offset)
+            tooltip = tooltip_error(
+                applied,
+                plan,
+                tools.get(unit.source_tool).tooltip_in_tcp(demo_task),
+                tools.get(unit.replacement_tool).tooltip_in_tcp(demo_task),
+            )
             yield _record(
                 cell,
                 status="ok",
@@ -360,6 +403,9 @@ def _run_unit(job: UnitJob) -> Iterator[Event]:
                 diagnostics=_diagnostics(fit.transform),
                 transform_error_mm=mm,
                 transform_error_deg=deg,
+                tooltip_error_keyframes_mm=tooltip.keyframes_mm,
+                tooltip_error_max_mm=tooltip.max_mm,
+                tooltip_error_max_at_s=tooltip.max_at_s,
                 execute_s=time.perf_counter() - start,
                 **common,
             )

@@ -8,12 +8,18 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
+from tooltransfer_env import geometry as geo
+from tooltransfer_env import tools
 from tooltransfer_env.benchmarks import grid
 from tooltransfer_env.benchmarks.cells import make_units
+from tooltransfer_env.benchmarks.pipeline import tooltip_error
 from tooltransfer_env.benchmarks.report import markdown_report
 from tooltransfer_env.benchmarks.storage import ResultsDir
+from tooltransfer_env.plan import Plan
+from tooltransfer_env.tools.ground_truth import true_transform
 
 TESTS = Path(__file__).resolve().parent
 SMALL = ["--tasks", "hammer,hook", "--sources", "hammer", "--replacements", "mug"]
@@ -42,8 +48,10 @@ def test_grid_records_every_cell_and_writes_the_report(tmp_path):
         assert record["status"] == "ok"
         assert 0.0 <= record["performance"] <= 1.0
         assert record["transform_error_mm"] >= 0.0
+        assert record["tooltip_error_max_mm"] >= record["tooltip_error_keyframes_mm"] >= 0.0
     truth = [r for r in records if r["learner"] == "ground-truth"]
     assert all(r["transform_error_mm"] < 1e-6 for r in truth)
+    assert all(r["tooltip_error_max_mm"] < 1e-6 for r in truth)
     assert all(r["performance"] >= 0.85 for r in truth)
     untransformed = [r for r in records if r["learner"] == "no-tf"]
     assert max(r["performance"] for r in untransformed) < 0.5
@@ -55,6 +63,32 @@ def test_grid_records_every_cell_and_writes_the_report(tmp_path):
     assert run_grid(tmp_path, "--protocol", "all", "--learners", "no-tf,best-fit,ground-truth") == (
         records
     )
+
+
+def test_tooltip_error_tells_the_corrected_keyframes_from_the_rest_of_the_plan():
+    """Eq. 4's world-frame t̂ from keyframes at one orientation is off where the plan turns."""
+    source, replacement = (
+        tools.get("hammer").tooltip_in_tcp("hook"),
+        tools.get("mug").tooltip_in_tcp("hook"),
+    )
+    offset = true_transform("hook", "hammer", "mug")
+    times = np.linspace(0.0, 4.0, 41)
+    level = geo.quat_from_axis_angle([1.0, 0.0, 0.0], np.pi)
+    turning = geo.multiply(geo.quat_from_axis_angle([0.0, 0.0, 1.0], np.minimum(times, 1.0)), level)
+    poses = geo.make_pose(np.c_[0.4 + 0.02 * times, 0.1 * np.sin(times), 0.3 + 0 * times], turning)
+    plan = Plan(times, poses, np.array([0.0, 2.0, 3.0]), ("free", "orientation", "orientation"))
+    exact = geo.compose(poses, offset)
+    assert tooltip_error(exact, plan, source, replacement).max_mm < 1e-9
+    at_corrected = geo.compose(poses[30], offset)  # t = 3 s, where the turn is done
+    world = geo.make_pose(
+        poses[:, :3] + (at_corrected[:3] - poses[30, :3]),
+        geo.multiply(poses[:, 3:], geo.multiply(geo.conjugate(poses[30, 3:]), at_corrected[3:])),
+    )
+    error = tooltip_error(world, plan, source, replacement)
+    assert error.keyframes_mm < 1e-6  # right at every constrained keyframe
+    assert error.max_mm > 50.0 and error.max_at_s < 1.0  # wrong before the plan turned
+    no_constraints = Plan(times, poses, np.array([0.0]), ("free",))
+    assert tooltip_error(world, no_constraints, source, replacement).keyframes_mm is None
 
 
 def test_user_learner_and_failing_learner(tmp_path, monkeypatch):

@@ -2,9 +2,17 @@
 
 import json
 
+import numpy as np
 import pytest
 
+from tooltransfer_env import geometry as geo
+from tooltransfer_env import synthetic
+from tooltransfer_env.benchmarks import worker_cache
 from tooltransfer_env.benchmarks.model_choice import main, read_cells, summary
+from tooltransfer_env.benchmarks.shortfall import corrected_stretch, split_execution
+from tooltransfer_env.correction_structure import fixed_point_centre_bound
+from tooltransfer_env.oracle import CorrectionOracle
+from tooltransfer_env.plan import Plan
 
 
 def record(cell, learner, performance, **diagnostics):
@@ -54,3 +62,79 @@ def test_a_bad_line_names_the_file_and_line(results):
         cells.write("{not json\n")
     with pytest.raises(ValueError, match=r"cells.jsonl:9: not a JSON line"):
         read_cells([results])
+
+
+def test_a_short_cell_says_why_with_the_tooltip_and_the_centre_bound(tmp_path):
+    """The rotational model's failure, its centre bound from the saved matrix, and where
+    best-fit's tooltip went wrong (Eq. 4's world-frame t̂ away from the corrected keyframes)."""
+    matrix = synthetic.synthetic_matrix(
+        np.random.default_rng(3), "tooltip", "sweep", "hammer", "mug", keyframes=8
+    )
+    (tmp_path / "corrections").mkdir()
+    matrix.corrections.save(tmp_path / "corrections" / "sweep_hammer_mug_seed0.npz")
+    unit = {"correction_task": "sweep", "source_tool": "hammer", "teacher": "paper"}
+    failure = "every sample was degenerate: 0 of 3 rows turned by 10.0° or more"
+    lines = [
+        {**record("sweep/hammer/sweep/mug", "linear", 0.3), **unit},
+        {**record("sweep/hammer/sweep/mug", "rotation", 0.0), **unit},
+        {
+            **record(
+                "sweep/hammer/sweep/mug",
+                "best-fit",
+                0.3,
+                model="linear",
+                models={"rotation": {"failure": failure}},
+            ),
+            **unit,
+            "tooltip_error_keyframes_mm": 6.0,
+            "tooltip_error_max_mm": 120.0,
+            "tooltip_error_max_at_s": 1.5,
+        },
+    ]
+    (tmp_path / "cells.jsonl").write_text("".join(json.dumps(line) + "\n" for line in lines))
+    (cell,) = read_cells([tmp_path])
+    rows = matrix.corrections.corrected_mask
+    bound = fixed_point_centre_bound(
+        matrix.corrections.original[rows], matrix.corrections.corrected[rows], 0.003, 0.02618
+    )
+    assert cell.centre_bound_mm == pytest.approx(bound, rel=1e-3) and bound > 1.0
+    assert f"rotation: {failure}" in cell.why
+    assert f"closer than {bound:.0f} mm RMS" in cell.why
+    assert "6 mm off at the corrected keyframes, up to 120 mm elsewhere" in cell.why
+    assert "(worst at t = 1.5 s)" in cell.why
+    text = summary([cell])
+    assert f"| 6 / 120 (1.5) | {bound:.0f} |" in text
+    assert "Why 1 of 1 cells fall short of 85 %:" in text
+    # A cell that reached 85 % with both models has nothing to explain.
+    fine = [dict(line, performance=1.0) for line in lines]
+    (tmp_path / "cells.jsonl").write_text("".join(json.dumps(line) + "\n" for line in fine))
+    assert read_cells([tmp_path])[0].why == ""
+
+
+def test_corrected_stretch_follows_the_nearest_keyframe():
+    plan = Plan(
+        np.linspace(0.0, 4.0, 9),
+        np.tile(geo.make_pose([0.4, 0.0, 0.3], geo.IDENTITY_QUAT), (9, 1)),
+        np.array([0.0, 2.0, 4.0]),
+        ("free", "orientation", "free"),
+    )
+    # t = 1 s and 3 s lie halfway between two keyframes: the earlier one wins.
+    np.testing.assert_array_equal(
+        corrected_stretch(plan), [False, False, False, True, True, True, True, False, False]
+    )
+
+
+@pytest.mark.slow
+def test_split_execution_finds_the_stretch_that_breaks_a_cell():
+    """hook/spatula→mug, seed 0: best-fit's linear transform is right where the teacher
+    corrected and wrong on the way from home, where the EE is turned otherwise (Eq. 4)."""
+    plan = worker_cache.plan("hook", "spatula", 0, True)
+    env = worker_cache.env("hook", "mug", True)
+    matrix = CorrectionOracle(env, "spatula").collect(plan, seed=0)
+    cell = {"demo_task": "hook", "source_tool": "spatula", "replacement_tool": "mug", "seed": 0}
+    split = split_execution({**cell, "learner": "best-fit"}, matrix, randomize=True)
+    assert split.learned_everywhere < 0.85 <= split.learned_on_corrected
+    assert split.learned_elsewhere < 0.85
+    assert "away from the corrected keyframes break it" in split.reason
+    exact = split_execution({**cell, "learner": "ground-truth"}, matrix, randomize=True)
+    assert exact.learned_everywhere == exact.learned_on_corrected == exact.learned_elsewhere >= 0.85
