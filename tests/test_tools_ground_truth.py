@@ -9,8 +9,10 @@ import numpy as np
 import pytest
 
 from tooltransfer_env import geometry, tools
+from tooltransfer_env.benchmarks.similar_pairs import similar_pairs, table
 from tooltransfer_env.robot.kinematics import pose_by_id
 from tooltransfer_env.tools.attach import tool_spec
+from tooltransfer_env.tools.ground_truth import tooltip_similar
 
 POSES_PER_CELL = 100
 CELLS = list(itertools.product(tools.TASKS, tools.SOURCE_TOOLS, tools.REPLACEMENT_TOOLS))
@@ -135,3 +137,23 @@ def test_tooltip_similar_pairs_per_replacement_tool_are_the_ones_the_readme_stat
     }
     print(f"\ntooltip-similar across-task pairs (of 18; paper: mug 12, scrub-brush 10): {counts}")
     assert counts == {"mug": 2, "scrub-brush": 4}
+
+
+def test_similar_pairs_counts_the_grids_subset_and_bounds_any_choice():
+    """The counts are the executions the grid marks similar; the search over the tool's own
+    surfaces can only match or beat the current choice, and a tool compared with itself is
+    similar in every execution."""
+    for replacement in tools.REPLACEMENT_TOOLS:
+        result = similar_pairs(replacement)
+        expected = sum(
+            tooltip_similar(source, replacement, first, second)
+            for source in tools.SOURCE_TOOLS
+            for first, second in itertools.permutations(tools.TASKS, 2)
+        )
+        assert result.count == expected and len(result.angles) == 18
+        assert result.best_count >= result.count
+        assert set(result.best_choice) == set(tools.TASKS)
+    itself = similar_pairs("spatula", sources=["spatula"])
+    assert itself.count == itself.best_count == 6
+    assert max(itself.angles.values()) < 1e-6
+    assert "| mug |" in table([similar_pairs("mug")], 30.0)
