@@ -3,9 +3,9 @@
 Frames follow :mod:`tooltransfer_env.tools.frames`.  Each tool is used the way a person uses
 that object for each task (paper Fig. 2 and 11: the robot hooks and sweeps with the
 paintbrush's bristle end and hammers with its base).  One working end serves several tasks
-where real use does (the brush's bristle end, the turner's blade front); its two faces are
-separate tooltips, because in these scenes a sweep with the hand leading (the hook face)
-swept only 0.70-0.80 of the pom-poms:
+where real use does (the brush's bristle end, the turner's blade front, the mug's base); a
+flat end's two faces are separate tooltips, because in these scenes a sweep with the hand
+leading (the hook face) swept only 0.70-0.80 of the pom-poms:
 
 ===========  ======  ===========================  ==========================================
 tool         task    part used (tooltip)          why
@@ -26,8 +26,11 @@ spatula      sweep   blade edge (underside)       the front of the blade pushes 
                                                   hand leading, swept 0.70 (seeds 0-4)
 spatula      hammer  blade underside              pressing flat is a turner's job (a burger)
 mug          hook    rim (lip opposite handle)    the lip catches behind the box like a scoop
-mug          sweep   side wall near the base      the wall pushes, bottom down; the rim
-                                                  would pass 1.5 cm over the box top
+mug          sweep   bottom, near its edge        a bottom-first stroke: the flat 8 cm base
+                                                  pushes like a scraper's blade, its edge
+                                                  skimming the box top; the base then both
+                                                  sweeps and knocks, as the turner's
+                                                  underside does (the side wall swept too)
 mug          hammer  bottom                       the flat, hard base is what people knock
                                                   with
 scrub-brush  hook    back (near the free end)     the flat wooden back pulls; it faces the
@@ -48,8 +51,8 @@ at one end, the free end working, as a hand holds a brush with no handle.
 
 **Approach axis (paper Eq. 13 ray).**  A handle is gripped from the side, so the approach
 axis runs across the handle and the working tooltips lie 8-21 cm off it: paintbrush bristles
-15 cm (butt 9 cm), hammer 17-18 cm, spatula 17-21 cm, mug rim 9 cm (bottom 0.8 cm: on the
-axis), scrub-brush 5-8 cm.
+15 cm (butt 9 cm), hammer 17-18 cm, spatula 17-21 cm, mug rim 9 cm (its bottom 0.8 cm and
+the bottom's edge 1.1 cm: on the axis), scrub-brush 5-8 cm.
 
 Sizes follow the real objects: a 25 cm paintbrush with a flat bristle block, a 30 cm claw
 hammer (steel head, hickory handle), a 28 cm nylon turner with a cranked neck, a 10 cm mug
@@ -372,7 +375,9 @@ def mug(
     rim_x = -0.5 * (radius + inner_radius)
     tooltips = {
         "bottom": frame_pose([0.0, 0.0, 0.0], [0.0, 0.0, -1.0], [-1.0, 0.0, 0.0]),
-        # The wall opposite the handle, 1.2 cm above the base: it pushes.
+        # The base 1.2 cm in from its edge opposite the handle: it leads a bottom-first sweep.
+        "bottom_edge": frame_pose([-radius + 0.012, 0.0, 0.0], [0.0, 0.0, -1.0], [-1, 0, 0]),
+        # The wall opposite the handle, 1.2 cm above the base: it can push too.
         "side_wall": frame_pose([-radius, 0.0, 0.012], [-1.0, 0.0, 0.0], [0.0, 0.0, -1.0]),
         # The lip opposite the handle, the opening facing the work: it catches.
         "rim": frame_pose([rim_x, 0.0, height], [0.0, 0.0, 1.0], [-1.0, 0.0, 0.0]),
@@ -382,12 +387,12 @@ def mug(
     return ToolDesign(
         name="mug",
         description="10 cm ceramic mug held by its handle (replacement tool): rim hooks, "
-        "side wall sweeps, bottom hammers",
+        "bottom sweeps (edge first) and hammers",
         role="replacement",
         parts=parts,
         grasp=grasp_pose(loop_centre + loop_radius * outward, approach=-outward, closing=[0, 1, 0]),
         tooltips=tooltips,
-        task_tooltips={"hook": "rim", "sweep": "side_wall", "hammer": "bottom"},
+        task_tooltips={"hook": "rim", "sweep": "bottom_edge", "hammer": "bottom"},
         coacd_threshold=0.04,
         coacd_max_pieces=20,
         rgba=(0.28, 0.46, 0.78, 1.0),
