@@ -158,3 +158,13 @@ def test_similar_pairs_counts_the_grids_subset_and_bounds_any_choice():
     assert itself.count == itself.best_count == 6
     assert max(itself.angles.values()) < 1e-6
     assert "| mug |" in table([similar_pairs("mug")], 30.0)
+    # Searching a source's tooltips too can only add, and one surface for every task on both
+    # tools makes every relation the identity: all 6 similar.
+    alone = similar_pairs("mug")
+    searched = similar_pairs("mug", searched_sources=["spatula"])
+    assert searched.best_count >= alone.best_count and set(searched.best_sources) == {"spatula"}
+    degenerate = similar_pairs("mug", sources=["paintbrush"], searched_sources=["paintbrush"])
+    assert degenerate.best_count == 6
+    assert len(set(degenerate.best_sources["paintbrush"].values())) == 1
+    with pytest.raises(ValueError, match="searched sources must be among"):
+        similar_pairs("mug", sources=["hammer"], searched_sources=["spatula"])
