@@ -101,6 +101,8 @@ class _Fit(Generic[Parameters]):
     inliers: NDArray[np.intp]
     errors: NDArray[np.float64]
     """Errors of all corrections under ``parameters``."""
+    median_error: float
+    """Their median: the score that picks the winner (computed once per inlier set)."""
 
 
 def _refit(model: RansacModel[Parameters], inliers: NDArray[np.intp]) -> _Fit[Parameters] | str:
@@ -112,7 +114,7 @@ def _refit(model: RansacModel[Parameters], inliers: NDArray[np.intp]) -> _Fit[Pa
     errors = model.errors(parameters)
     if not np.all(np.isfinite(errors[inliers])):
         return "refit does not fit its own inliers"
-    return _Fit(parameters, inliers, errors)
+    return _Fit(parameters, inliers, errors, float(np.median(errors)))
 
 
 def ransac(
@@ -154,7 +156,7 @@ def ransac(
             rejected[refit] += 1
             continue
         consensus += 1
-        if best is None or np.median(refit.errors) < np.median(best.errors):
+        if best is None or refit.median_error < best.median_error:
             best = refit
     if best is None:
         if sum(degenerate.values()) == k:
