@@ -1,6 +1,7 @@
 """Learners that see the tools: the context form, the tool-aware baseline, and no leakage."""
 
 import dataclasses
+import json
 
 import numpy as np
 import pytest
@@ -9,6 +10,7 @@ from tooltransfer_env import geometry as geo
 from tooltransfer_env import tools
 from tooltransfer_env.baselines import BUILTIN_LEARNERS, ToolAwareTransfer, load_learner
 from tooltransfer_env.baselines.tool_aware import free_in_front, tilts
+from tooltransfer_env.benchmarks import tool_aware_cells
 from tooltransfer_env.benchmarks.context import sample_surface, transfer_context
 from tooltransfer_env.corrections import CorrectionMatrix
 from tooltransfer_env.demos import demonstrate, task_model
@@ -262,3 +264,43 @@ def test_tool_aware_keeps_the_correction_offset_within_a_task():
     transform = ToolAwareTransfer().fit(_corrections(offset, rng), context)
     assert transform.diagnostics["model"] == "seed"
     assert "target task itself" in transform.diagnostics["reason"]
+
+
+def test_the_cell_table_pairs_the_learners_and_measures_the_chosen_point(tmp_path):
+    """benchmarks/tool_aware_cells: per-cell pairs, the ±0.05 counts, the chosen point's
+    distance to the demo task's true tooltip (TCP frame), and records it must skip."""
+    tooltip = tools.get("mug").tooltip_in_tcp("hammer")[:3]
+
+    def record(learner, seed, performance, similar, point=None, **fields):
+        return {
+            "key": f"hammer/spatula/hook/mug/{learner}/{seed}",
+            "learner": learner,
+            "seed": seed,
+            "within": False,
+            "status": "ok",
+            "replacement_tool": "mug",
+            "correction_task": "hook",
+            "demo_task": "hammer",
+            "tooltip_similar": similar,
+            "performance": performance,
+            "transform_error_mm": 10.0 * (seed + 1),
+            "diagnostics": {} if point is None else {"chosen_point": list(point)},
+            **fields,
+        }
+
+    lines = [
+        record("tool-aware", 0, 1.0, True, tooltip + np.array([0.0, 0.03, 0.04])),  # 50 mm
+        record("rigid-offset", 0, 0.5, True),
+        record("tool-aware", 1, 0.2, False, tooltip),
+        record("rigid-offset", 1, 0.23, False),  # within ±0.05: neither better nor worse
+        record("tool-aware", 2, 1.0, False, tooltip),  # no rigid-offset record: skipped
+        record("rigid-offset", 3, 1.0, False, status="failed"),
+        record("tool-aware", 4, 1.0, False, tooltip, within=True),
+    ]
+    (tmp_path / "cells.jsonl").write_text("".join(json.dumps(line) + "\n" for line in lines))
+    cells = tool_aware_cells.paired_cells(tmp_path)
+    assert len(cells) == 2
+    text = tool_aware_cells.table(cells)
+    assert "| tooltip-similar | 1 | 1.000 | 0.500 | 1 / 0 | 50 mm | 10 / 10 mm |" in text
+    assert "| not similar | 1 | 0.200 | 0.230 | 0 / 0 | 0 mm | 20 / 20 mm |" in text
+    assert "| mug, hook→hammer | 2 |" in text
