@@ -33,7 +33,7 @@ from pathlib import Path
 from tooltransfer_env.baselines.rows import corrected_rows
 from tooltransfer_env.benchmarks.cells import Unit
 from tooltransfer_env.benchmarks.shortfall import SplitExecution, split_execution
-from tooltransfer_env.benchmarks.storage import CORRECTIONS_DIR
+from tooltransfer_env.benchmarks.storage import corrections_file
 from tooltransfer_env.correction_structure import fixed_point_centre_bound
 from tooltransfer_env.corrections import CorrectionMatrix
 from tooltransfer_env.tasks.base import SUCCESS_THRESHOLD
@@ -188,7 +188,7 @@ def _saved_matrix(directory: Path, record: dict) -> CorrectionMatrix | None:
         (),
         (),
     )
-    path = directory / CORRECTIONS_DIR / f"{unit.name}.npz"
+    path = corrections_file(directory, unit.name)
     return CorrectionMatrix.load(path) if path.is_file() else None
 
 

@@ -99,7 +99,7 @@ class ResultsDir:
 
     def corrections_path(self, unit_name: str) -> Path:
         """Where the correction matrix of a unit is saved."""
-        return self.path / CORRECTIONS_DIR / f"{unit_name}.npz"
+        return corrections_file(self.path, unit_name)
 
     def _check_config(self) -> None:
         config_path = self.path / CONFIG_FILE
@@ -175,6 +175,11 @@ class ResultsDir:
             handle.write(lines)
             handle.flush()
             os.fsync(handle.fileno())
+
+
+def corrections_file(directory: str | os.PathLike[str], unit_name: str) -> Path:
+    """Where a grid with ``--out directory`` saves the correction matrix of a unit."""
+    return Path(directory) / CORRECTIONS_DIR / f"{unit_name}.npz"
 
 
 def _where(error: ValueError) -> str:
