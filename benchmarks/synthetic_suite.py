@@ -112,9 +112,10 @@ def known_rows_errors(matrix: synthetic.SyntheticMatrix) -> KnownRowsErrors:
         everything = np.arange(rows.size)
         t_hat, r_hat = model.sample(model.fit(everything), everything)
         return _linear_errors(matrix, t_hat, r_hat)
-    if rows.size < rotation_model(matrix.corrections, rows).sample_size:
-        return KnownRowsErrors()
     corrections, settings = matrix.corrections, matrix.settings
+    model = rotation_model(corrections, rows)
+    if rows.size < model.sample_size:
+        return KnownRowsErrors()
     bound = fixed_point_centre_bound(
         corrections.original[rows],
         corrections.corrected[rows],
@@ -122,7 +123,7 @@ def known_rows_errors(matrix: synthetic.SyntheticMatrix) -> KnownRowsErrors:
         settings.rotation_sigma,
     )
     try:
-        parameters = rotation_model(corrections, rows).fit(np.arange(rows.size))
+        parameters = model.fit(np.arange(rows.size))
     except DegenerateSampleError:
         return KnownRowsErrors(centre_bound=bound)
     return replace(_centre_error(matrix, parameters.centre), centre_bound=bound)

@@ -151,8 +151,7 @@ def fixed_point_noise_floor(
     count = len(original)
     if count < 3:
         return float("nan")
-    system, _, solution = _fixed_point_system(original, corrected)
-    covariance = _noise_covariance(original, corrected, solution, position_sigma, rotation_sigma)
+    system, covariance = _noisy_system(original, corrected, position_sigma, rotation_sigma)
     hat = system @ np.linalg.pinv(system)
     expected = np.trace((np.eye(3 * count) - hat) @ covariance)
     return 1e3 * float(np.sqrt(max(expected, 0.0) / count))
@@ -169,16 +168,23 @@ def fixed_point_centre_bound(
     with the noise and the lever arm.  NaN for fewer than 3 rows, inf if the rows do not
     determine the centre.
     """
-    count = len(original)
-    if count < 3:
+    if len(original) < 3:
         return float("nan")
-    system, _, solution = _fixed_point_system(original, corrected)
-    covariance = _noise_covariance(original, corrected, solution, position_sigma, rotation_sigma)
+    system, covariance = _noisy_system(original, corrected, position_sigma, rotation_sigma)
     information = system.T @ np.linalg.solve(covariance, system)
     values = np.linalg.eigvalsh(information)
     if values[0] <= 1e-12 * values[-1]:  # e.g. every row turned about one axis
         return float("inf")
     return 1e3 * float(np.sqrt(max(np.trace(np.linalg.inv(information)[3:, 3:]), 0.0)))
+
+
+def _noisy_system(
+    original: np.ndarray, corrected: np.ndarray, position_sigma: float, rotation_sigma: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """The stacked fixed-point system ``(3K, 6)`` and its equations' noise covariance."""
+    system, _, solution = _fixed_point_system(original, corrected)
+    covariance = _noise_covariance(original, corrected, solution, position_sigma, rotation_sigma)
+    return system, covariance
 
 
 def _noise_covariance(
