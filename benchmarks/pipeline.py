@@ -377,7 +377,7 @@ def _run_unit(job: UnitJob) -> Iterator[Event]:
             if applied is None:
                 yield _record(cell, status="failed", error=error, **common)
                 continue
-            transformed = Plan(plan.times, applied, plan.keyframe_times, plan.constraints)
+            transformed = plan.with_poses(applied)
             video = job.videos.get(cell.key)
             if video is None:
                 result = worker_cache.execute(

@@ -81,7 +81,7 @@ def split_execution(record: dict, matrix: CorrectionMatrix, randomize: bool) -> 
     near = corrected_stretch(plan)[:, None]
 
     def perform(poses: np.ndarray) -> float:
-        mixed = Plan(plan.times, poses, plan.keyframe_times, plan.constraints)
+        mixed = plan.with_poses(poses)
         return float(worker_cache.execute(task, replacement, randomize, mixed, seed)["performance"])
 
     return SplitExecution(

@@ -84,4 +84,8 @@ class Plan:
 
     def transformed(self, apply: Callable[[Array], Array]) -> Plan:
         """The same timing with every pose mapped by ``apply`` (e.g. a learned tool transform)."""
-        return Plan(self.times, apply(self.poses.copy()), self.keyframe_times, self.constraints)
+        return self.with_poses(apply(self.poses.copy()))
+
+    def with_poses(self, poses: ArrayLike) -> Plan:
+        """The same timing, keyframes and constraints with ``poses`` ``(T, 7)`` instead."""
+        return Plan(self.times, poses, self.keyframe_times, self.constraints)
