@@ -24,6 +24,7 @@ from threadpoolctl import threadpool_limits
 from tqdm import tqdm
 
 from tooltransfer_env import tools
+from tooltransfer_env.benchmarks.intervals import SEED, bootstrap_mean
 from tooltransfer_env.competence import competence
 from tooltransfer_env.correction_structure import (
     ConstraintStructure,
@@ -144,6 +145,45 @@ def structure_table(results: list[CellResult]) -> str:
     return "\n".join(lines)
 
 
+def structure_intervals_table(results: list[CellResult]) -> str:
+    """Markdown: per task, the mean structure with its 95 % bootstrap interval over seeds.
+
+    Seeds are the resampled unit: a seed's cells share the teacher's draws (the oracle seeds
+    the teacher from the episode seed alone), so its matrices are not independent of each other.
+    """
+    columns = (
+        ("rotation spread (°)", "rotation_spread_deg"),
+        ("translation spread, 1st axis (mm)", "translation_spread_mm"),
+        ("fixed-point residual (mm)", "fixed_point_residual_mm"),
+    )
+    lines = [
+        "| task | rows | seeds | " + " | ".join(name for name, _ in columns) + " |",
+        "|---|---|---:|" + "---|" * len(columns),
+    ]
+    for task in tools.TASKS:
+        mine = [r for r in results if r.task == task]
+        seeds = [r.seed for r in mine]
+        cells = [
+            _interval(np.array([getattr(r.structure, name) for r in mine]), seeds)
+            for _, name in columns
+        ]
+        lines.append(
+            f"| {task} | {TASK_CONSTRAINT[task]} | {len(set(seeds))} | {' | '.join(cells)} |"
+        )
+    return "\n".join(lines)
+
+
+def _interval(values: np.ndarray, seeds: list[int]) -> str:
+    """``mean [low, high]`` (95 % interval, seeds resampled) to 0.1, or ``-``."""
+    finite = np.isfinite(values)
+    if not finite.any():
+        return "-"
+    interval = bootstrap_mean(
+        values[finite], np.random.default_rng(SEED), clusters=np.array(seeds)[finite]
+    )
+    return f"{interval.mean:.1f} [{interval.low:.1f}, {interval.high:.1f}]"
+
+
 def _mean_range(values: np.ndarray) -> str:
     """``mean [min, max]`` to 0.1, or ``-`` when nothing was measured."""
     if np.isnan(values).all():
@@ -176,6 +216,9 @@ def main(argv: list[str] | None = None) -> None:
     print(competence_table(results, seeds))
     print(f"\nStructure of the constrained rows (mean [min, max] over {len(results)} matrices)\n")
     print(structure_table(results))
+    if len(set(seeds)) > 1:
+        print("\nMeans with their 95 % bootstrap intervals, seeds resampled\n")
+        print(structure_intervals_table(results))
 
 
 if __name__ == "__main__":

@@ -4,7 +4,9 @@ import numpy as np
 import pytest
 
 from tooltransfer_env import geometry as geo
+from tooltransfer_env.benchmarks import competence as competence_benchmark
 from tooltransfer_env.correction_structure import (
+    ConstraintStructure,
     _fixed_point_system,
     correction_structure,
     fixed_point_centre_bound,
@@ -161,3 +163,21 @@ def test_the_noise_free_minimal_effort_teacher_gives_the_fig_3_structures(task, 
         assert entry.rotation_spread_deg < 1e-6 and entry.orthogonal_spread_mm < 0.1
         assert entry.translation_spread_mm > 3.0
     env.close()
+
+
+def test_the_structure_intervals_resample_seeds_and_skip_what_was_not_measured():
+    def cell(task, seed, spread, residual):
+        entry = ConstraintStructure("position", 6, spread, 7.0, 1.0, residual)
+        return competence_benchmark.CellResult(task, "hammer", "mug", seed, 1.0, entry, 5.0)
+
+    # Seed 0's two cells spread 1°, seed 1's 9°: resampling seeds, a draw holds both of a
+    # seed's cells or neither, so every draw's mean is 1, 5 or 9 and the interval spans 1-9.
+    results = [
+        cell(task, seed, 1.0 + 8.0 * seed, np.nan)
+        for seed in (0, 1)
+        for _ in range(2)
+        for task in ("hook", "sweep", "hammer")
+    ]
+    rows = competence_benchmark.structure_intervals_table(results).splitlines()
+    sweep = next(row for row in rows if row.startswith("| sweep |"))
+    assert sweep == "| sweep | position | 2 | 5.0 [1.0, 9.0] | 7.0 [7.0, 7.0] | - |"

@@ -1,6 +1,7 @@
 """Inverse kinematics: accuracy over the tabletop workspace, honest failures, bad input."""
 
 import time
+import xml.etree.ElementTree as ET
 
 import mujoco
 import numpy as np
@@ -10,6 +11,8 @@ from tooltransfer_env import assets
 from tooltransfer_env import geometry as geo
 from tooltransfer_env.robot.ik import InverseKinematics
 from tooltransfer_env.robot.kinematics import ForwardKinematics
+from tooltransfer_env.robot.names import ArmIndex
+from tooltransfer_env.robot.tracking import TrackingIK
 from tooltransfer_env.robot.workspace import TABLETOP_BOUNDS, tabletop_targets
 
 POSITION_GOAL = 1e-3  # m
@@ -174,3 +177,36 @@ def test_bad_offsets_and_starts_raise(ik):
         ik.solve(good, q_init=np.zeros(9))
     with pytest.raises(ValueError, match="max_iterations must be >= 1"):
         ik.solve(good, max_iterations=0)
+
+
+def _arm_with_a_joint_between_link_3_and_link_4() -> mujoco.MjModel:
+    """The arm with a light pendulum hung on link_3 ahead of link_4: MuJoCo numbers dofs in
+    body order, so the pendulum's hinge sits between the arm's third and fourth dofs."""
+    root = ET.parse(assets.arm_xml()).getroot()
+    link_3 = root.find(".//body[@name='link_3']")
+    pendulum = ET.Element("body", name="pendulum", pos="0 0 0.05")
+    ET.SubElement(pendulum, "joint", name="pendulum_hinge", type="hinge", axis="1 0 0")
+    ET.SubElement(pendulum, "geom", type="sphere", size="0.01", mass="0.01", contype="0")
+    link_3.insert(list(link_3).index(link_3.find("body[@name='link_4']")), pendulum)
+    key = root.find(".//key[@name='home']")
+    qpos = key.get("qpos").split()
+    key.set("qpos", " ".join([*qpos[:3], "0", *qpos[3:]]))
+    return mujoco.MjModel.from_xml_string(ET.tostring(root, encoding="unicode"))
+
+
+def test_tracking_ik_gathers_the_arms_dofs_when_another_joint_lies_between_them(model):
+    interleaved = _arm_with_a_joint_between_link_3_and_link_4()
+    arm, plain_arm = ArmIndex.from_model(interleaved), ArmIndex.from_model(model)
+    assert list(arm.dof) == [0, 1, 2, 4, 5, 6, 7]  # not consecutive: the pendulum's dof is 3
+    fk = ForwardKinematics(model)
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        goal = fk.pose(plain_arm.home_qpos + rng.uniform(-0.3, 0.3, 7))
+        plain = TrackingIK(model, plain_arm, iterations=60)
+        gathered = TrackingIK(interleaved, arm, iterations=60)
+        q_plain = plain.solve(goal, plain_arm.home_qpos)
+        q = gathered.solve(goal, arm.home_qpos)
+        assert gathered.converged and plain.converged
+        np.testing.assert_allclose(q, q_plain, atol=1e-9)  # the pendulum changes nothing
+        position, rotation = geo.pose_distance(fk.pose(q), goal)
+        assert position < 1e-4 and rotation < 1e-3
