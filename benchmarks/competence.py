@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import itertools
+from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
@@ -59,9 +60,9 @@ class CellResult:
     the teacher is a profile, whose noise is known)."""
 
 
-def within_task_cells() -> list[tuple[str, str, str]]:
-    """The 18 (task, source tool, replacement tool) cells."""
-    return list(itertools.product(tools.TASKS, tools.SOURCE_TOOLS, tools.REPLACEMENT_TOOLS))
+def within_task_cells(task_names: Sequence[str] = tools.TASKS) -> list[tuple[str, str, str]]:
+    """The 18 (task, source tool, replacement tool) cells, or those of ``task_names``."""
+    return list(itertools.product(task_names, tools.SOURCE_TOOLS, tools.REPLACEMENT_TOOLS))
 
 
 def run_cell(task: str, source: str, replacement: str, seed: int, teacher: str, out: Path | None):
@@ -102,18 +103,20 @@ def cell_line(result: CellResult) -> str:
 def competence_table(results: list[CellResult], seeds: list[int]) -> str:
     """Markdown: performance per cell (rows) and seed (columns), cells ≥ 0.85 per seed."""
     by_key = {(r.task, r.source_tool, r.replacement_tool, r.seed): r for r in results}
+    cells = [cell for cell in within_task_cells() if (*cell, seeds[0]) in by_key]
     lines = [
         "| task | source | replacement | " + " | ".join(f"seed {s}" for s in seeds) + " |",
         "|---|---|---|" + "---:|" * len(seeds),
     ]
-    for cell in within_task_cells():
+    for cell in cells:
         values = " | ".join(f"{by_key[(*cell, s)].performance:.2f}" for s in seeds)
         lines.append(f"| {' | '.join(cell)} | {values} |")
     passed = [
-        sum(by_key[(*cell, s)].performance >= SUCCESS_THRESHOLD for cell in within_task_cells())
-        for s in seeds
+        sum(by_key[(*cell, s)].performance >= SUCCESS_THRESHOLD for cell in cells) for s in seeds
     ]
-    lines.append("| **cells ≥ 0.85** | | | " + " | ".join(f"**{p}/18**" for p in passed) + " |")
+    lines.append(
+        "| **cells ≥ 0.85** | | | " + " | ".join(f"**{p}/{len(cells)}**" for p in passed) + " |"
+    )
     return "\n".join(lines)
 
 
@@ -135,7 +138,7 @@ def structure_table(results: list[CellResult]) -> str:
         + " | residual from the noise alone (mm) |",
         "|---|---|---:|" + "---|" * (len(columns) + 1),
     ]
-    for task in tools.TASKS:
+    for task in _tasks_of(results):
         mine = [r for r in results if r.task == task]
         cells = [
             _mean_range(np.array([getattr(r.structure, name) for r in mine])) for _, name in columns
@@ -160,7 +163,7 @@ def structure_intervals_table(results: list[CellResult]) -> str:
         "| task | rows | seeds | " + " | ".join(name for name, _ in columns) + " |",
         "|---|---|---:|" + "---|" * len(columns),
     ]
-    for task in tools.TASKS:
+    for task in _tasks_of(results):
         mine = [r for r in results if r.task == task]
         seeds = [r.seed for r in mine]
         cells = [
@@ -171,6 +174,11 @@ def structure_intervals_table(results: list[CellResult]) -> str:
             f"| {task} | {TASK_CONSTRAINT[task]} | {len(set(seeds))} | {' | '.join(cells)} |"
         )
     return "\n".join(lines)
+
+
+def _tasks_of(results: list[CellResult]) -> list[str]:
+    """The tasks that ``results`` hold, in the benchmark's order."""
+    return [task for task in tools.TASKS if any(r.task == task for r in results)]
 
 
 def _interval(values: np.ndarray, seeds: list[int]) -> str:
@@ -195,6 +203,7 @@ def main(argv: list[str] | None = None) -> None:
     """Command-line entry point."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", default="0,1,2,3,4", help="comma-separated seeds")
+    parser.add_argument("--tasks", default=",".join(tools.TASKS), help="comma-separated tasks")
     parser.add_argument(
         "--teacher", default=DEFAULT_TEACHER, help="teacher profile or module:Class"
     )
@@ -202,10 +211,14 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--out", type=Path, default=None, help="directory to save the matrices")
     args = parser.parse_args(argv)
     seeds = [int(seed) for seed in args.seeds.split(",")]
+    task_names = args.tasks.split(",")
+    for name in task_names:
+        if name not in tools.TASKS:
+            parser.error(f"unknown task {name!r}; valid tasks: {', '.join(tools.TASKS)}")
     load_teacher(args.teacher)
     if args.out is not None:
         args.out.mkdir(parents=True, exist_ok=True)
-    jobs = [(*cell, seed) for seed in seeds for cell in within_task_cells()]
+    jobs = [(*cell, seed) for seed in seeds for cell in within_task_cells(task_names)]
     with ProcessPoolExecutor(args.workers) as pool:
         futures = [pool.submit(run_cell, *job, args.teacher, args.out) for job in jobs]
         results = []

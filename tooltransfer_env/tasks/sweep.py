@@ -110,15 +110,20 @@ class SweepTask(Task):
     """Weights of the dense reward terms."""
     teaching: TeachingTolerance = field(
         default_factory=lambda: TeachingTolerance(
-            normal_cone=np.radians(10.0),
-            spin_tolerance=np.radians(10.0),
+            normal_cone=np.radians(5.0),
+            spin_tolerance=np.radians(5.0),
             tilt_variability=np.radians(5.0),
-            spin_variability=np.radians(10.0),
+            spin_variability=np.radians(5.0),
         )
     )
-    """What a person sweeping tolerates: the face on the stroke's point, pushing within 10° of
-    the sweep direction, the tool leant sideways (spun about the push) by up to 10°: leant by
-    20°, the scrub-brush's wide face lifts an edge off the top and half the pom-poms stay."""
+    """What a person sweeping tolerates: the face on the stroke's point, pushing within 5° of
+    the sweep direction, the tool leant sideways (spun about the push) by up to 5°, indifferent
+    within both.  Measured with each tool's own plan held turned (``benchmarks/tolerance_check``,
+    seeds 0-9): every built-in tool sweeps at each 5° corner on every seed.  The scrub-brush's
+    wide face fails beyond: leant by 10° it loses pom-poms on 3 seeds of 10; pitched back by
+    7.5° and leant by 7.5° together, on all 10 (at 5° and 5° together, on 1), where its own plan
+    held straight sweeps every one.  At the old 10° the default teacher's confirmed plans
+    failed sweep/paintbrush→scrub-brush on 15 seeds of 40."""
 
     def __post_init__(self) -> None:
         if self.pompoms < 2 or self.pompoms % 2:

@@ -1,0 +1,69 @@
+"""Each task's teaching tolerance holds in MuJoCo for every built-in tool, at its corners."""
+
+import numpy as np
+import pytest
+from parallel import parallel_map
+
+from tooltransfer_env import geometry as geo
+from tooltransfer_env import tasks, tools
+from tooltransfer_env.benchmarks import tolerance_check
+from tooltransfer_env.demos import demonstrate, task_model
+from tooltransfer_env.tasks import TeachingTolerance
+from tooltransfer_env.tasks.base import SUCCESS_THRESHOLD
+from tooltransfer_env.teachers import swing_twist
+
+
+def test_corners_are_both_ways_along_each_free_direction_and_none_for_a_rigid_task():
+    cone = TeachingTolerance(normal_cone=np.radians(8.0), spin_tolerance=np.radians(4.0))
+    labels = [corner.label for corner in tolerance_check.corners(cone, scale=0.5)]
+    assert labels == [
+        "spin z -2.0°", "spin z +2.0°", "tilt y -4.0°", "tilt y +4.0°", "tilt x -4.0°",
+        "tilt x +4.0°",
+    ]  # fmt: skip
+    slide = TeachingTolerance(slide_axes=((0.0, 1.0, 0.0),), slide_range=0.03)
+    assert [c.label for c in tolerance_check.corners(slide)] == ["slide y -30 mm", "slide y +30 mm"]
+    assert tolerance_check.corners(TeachingTolerance()) == []
+    combined = tolerance_check.corners(cone, combined=True)
+    assert len(combined) == 6 + 4 * 2  # each of the 4 tilts with each of the 2 spins
+    assert combined[6].label == "tilt y -8.0° + spin z -4.0°"
+    turn = combined[6].pose()[3:]  # tilt first, then spin about the tilted normal
+    tilt, spin = swing_twist(turn)
+    np.testing.assert_allclose(np.degrees(tilt), [0.0, -8.0], atol=1e-9)
+    assert np.isclose(np.degrees(spin), -4.0)
+
+
+def test_a_displaced_plan_moves_the_tooltip_by_the_corner_in_the_tooltip_frame():
+    plan = task_model(demonstrate("sweep", "hammer", seed=0)).plan()
+    tooltip = tools.get("hammer").tooltip_in_tcp("sweep")
+    for corner in (
+        tolerance_check.Corner("tilt", (0.0, 1.0, 0.0), np.radians(-10.0)),
+        tolerance_check.Corner("slide", (0.0, 1.0, 0.0), 0.02),
+    ):
+        moved = tolerance_check.displaced_plan(plan, tooltip, corner)
+        before = geo.compose(plan.poses, tooltip)
+        after = geo.compose(moved.poses, tooltip)
+        expected = geo.compose(before, corner.pose())
+        np.testing.assert_allclose(after[:, :3], expected[:, :3], atol=1e-9)
+        angles = geo.quat_angle(after[:, 3:], expected[:, 3:])
+        assert np.max(angles) < 1e-6  # arccos near 1
+        assert np.array_equal(moved.keyframe_times, plan.keyframe_times)
+
+
+@pytest.mark.slow
+def test_every_replacement_tool_achieves_each_task_at_every_corner_of_its_tolerance():
+    """The tools the teacher places, seeds 0-2 (``benchmarks.tolerance_check`` runs more)."""
+    jobs = [
+        (task, tool, corner, seed)
+        for task in tools.TASKS
+        for corner in tolerance_check.corners(tasks.make(task).teaching)
+        for tool in tools.REPLACEMENT_TOOLS
+        for seed in (0, 1, 2)
+    ]
+    assert len(jobs) == 3 * 2 * (2 + 6 + 6)  # seeds, tools, corners of hook, sweep, hammer
+    scores = parallel_map(tolerance_check.performance, *zip(*jobs, strict=True))
+    failed = [
+        (task, tool, corner.label, seed, score)
+        for (task, tool, corner, seed), score in zip(jobs, scores, strict=True)
+        if score < SUCCESS_THRESHOLD
+    ]
+    assert not failed
