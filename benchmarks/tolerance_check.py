@@ -36,9 +36,6 @@ from tooltransfer_env.geometry import Array
 from tooltransfer_env.plan import Plan
 from tooltransfer_env.tasks.base import SUCCESS_THRESHOLD, TeachingTolerance
 
-ALL_TOOLS = tools.SOURCE_TOOLS + tools.REPLACEMENT_TOOLS
-"""The built-in tools, sources first."""
-
 
 @dataclass(frozen=True)
 class Corner:
@@ -137,7 +134,7 @@ def check(
     seeds: list[int],
     scales: list[float],
     workers: int = 1,
-    tool_names: tuple[str, ...] = ALL_TOOLS,
+    tool_names: tuple[str, ...] = tools.BUILTIN_TOOLS,
     combined: bool = False,
 ) -> list[CornerResult]:
     """Every (task, tool, corner) over ``seeds``, in ``workers`` processes (progress bar)."""
@@ -188,7 +185,9 @@ def main(argv: list[str] | None = None) -> None:
     """Command-line entry point."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--tasks", default=",".join(tools.TASKS), help="comma-separated tasks")
-    parser.add_argument("--tools", default=",".join(ALL_TOOLS), help="comma-separated tools")
+    parser.add_argument(
+        "--tools", default=",".join(tools.BUILTIN_TOOLS), help="comma-separated tools"
+    )
     parser.add_argument("--seeds", default="0,1,2,3,4", help="comma-separated seeds")
     parser.add_argument("--scales", default="1", help="comma-separated multiples of each corner")
     parser.add_argument(
@@ -202,8 +201,8 @@ def main(argv: list[str] | None = None) -> None:
             parser.error(f"unknown task {name!r}; valid tasks: {', '.join(tools.TASKS)}")
     tool_names = tuple(args.tools.split(","))
     for name in tool_names:
-        if name not in ALL_TOOLS:
-            parser.error(f"unknown tool {name!r}; valid tools: {', '.join(ALL_TOOLS)}")
+        if name not in tools.BUILTIN_TOOLS:
+            parser.error(f"unknown tool {name!r}; valid tools: {', '.join(tools.BUILTIN_TOOLS)}")
     scales = _numbers(args.scales)
     if any(scale < 0 for scale in scales):
         parser.error(f"--scales must be >= 0; got {args.scales}")
