@@ -40,6 +40,7 @@ from tooltransfer_env.teachers import (
     load_teacher,
     teacher_settings,
 )
+from tooltransfer_env.validation import choice_list
 
 TASK_CONSTRAINT = {"hook": "orientation", "sweep": "position", "hammer": "position"}
 """The constraint type of each task's constrained keyframes (its waypoints' labels)."""
@@ -203,7 +204,12 @@ def main(argv: list[str] | None = None) -> None:
     """Command-line entry point."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", default="0,1,2,3,4", help="comma-separated seeds")
-    parser.add_argument("--tasks", default=",".join(tools.TASKS), help="comma-separated tasks")
+    parser.add_argument(
+        "--tasks",
+        type=choice_list("task", tools.TASKS),
+        default=tools.TASKS,
+        help="comma-separated tasks (default: all)",
+    )
     parser.add_argument(
         "--teacher", default=DEFAULT_TEACHER, help="teacher profile or module:Class"
     )
@@ -211,14 +217,10 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--out", type=Path, default=None, help="directory to save the matrices")
     args = parser.parse_args(argv)
     seeds = [int(seed) for seed in args.seeds.split(",")]
-    task_names = args.tasks.split(",")
-    for name in task_names:
-        if name not in tools.TASKS:
-            parser.error(f"unknown task {name!r}; valid tasks: {', '.join(tools.TASKS)}")
     load_teacher(args.teacher)
     if args.out is not None:
         args.out.mkdir(parents=True, exist_ok=True)
-    jobs = [(*cell, seed) for seed in seeds for cell in within_task_cells(task_names)]
+    jobs = [(*cell, seed) for seed in seeds for cell in within_task_cells(args.tasks)]
     with ProcessPoolExecutor(args.workers) as pool:
         futures = [pool.submit(run_cell, *job, args.teacher, args.out) for job in jobs]
         results = []

@@ -21,6 +21,7 @@ corners scaled, to show where the task stops tolerating.
 from __future__ import annotations
 
 import argparse
+from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 
@@ -35,6 +36,7 @@ from tooltransfer_env.demos import execute_plan
 from tooltransfer_env.geometry import Array
 from tooltransfer_env.plan import Plan
 from tooltransfer_env.tasks.base import SUCCESS_THRESHOLD, TeachingTolerance
+from tooltransfer_env.validation import choice_list
 
 
 @dataclass(frozen=True)
@@ -130,7 +132,7 @@ class CornerResult:
 
 
 def check(
-    task_names: list[str],
+    task_names: Sequence[str],
     seeds: list[int],
     scales: list[float],
     workers: int = 1,
@@ -184,9 +186,17 @@ def _numbers(text: str) -> list[float]:
 def main(argv: list[str] | None = None) -> None:
     """Command-line entry point."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--tasks", default=",".join(tools.TASKS), help="comma-separated tasks")
     parser.add_argument(
-        "--tools", default=",".join(tools.BUILTIN_TOOLS), help="comma-separated tools"
+        "--tasks",
+        type=choice_list("task", tools.TASKS),
+        default=tools.TASKS,
+        help="comma-separated tasks (default: all)",
+    )
+    parser.add_argument(
+        "--tools",
+        type=choice_list("tool", tools.BUILTIN_TOOLS),
+        default=tools.BUILTIN_TOOLS,
+        help="comma-separated built-in tools (default: all)",
     )
     parser.add_argument("--seeds", default="0,1,2,3,4", help="comma-separated seeds")
     parser.add_argument("--scales", default="1", help="comma-separated multiples of each corner")
@@ -195,19 +205,11 @@ def main(argv: list[str] | None = None) -> None:
     )
     parser.add_argument("--workers", type=int, default=1, help="parallel processes (default 1)")
     args = parser.parse_args(argv)
-    task_names = args.tasks.split(",")
-    for name in task_names:
-        if name not in tools.TASKS:
-            parser.error(f"unknown task {name!r}; valid tasks: {', '.join(tools.TASKS)}")
-    tool_names = tuple(args.tools.split(","))
-    for name in tool_names:
-        if name not in tools.BUILTIN_TOOLS:
-            parser.error(f"unknown tool {name!r}; valid tools: {', '.join(tools.BUILTIN_TOOLS)}")
     scales = _numbers(args.scales)
     if any(scale < 0 for scale in scales):
         parser.error(f"--scales must be >= 0; got {args.scales}")
     seeds = [int(seed) for seed in args.seeds.split(",")]
-    results = check(task_names, seeds, scales, args.workers, tool_names, args.combined)
+    results = check(args.tasks, seeds, scales, args.workers, args.tools, args.combined)
     print(
         f"Seeds on which each tool's own plan succeeds, displaced by each corner (seeds "
         f"{args.seeds}, scales {args.scales})\n"

@@ -6,6 +6,7 @@ from parallel import parallel_map
 
 from tooltransfer_env import geometry as geo
 from tooltransfer_env import tasks, tools
+from tooltransfer_env.benchmarks import competence as competence_benchmark
 from tooltransfer_env.benchmarks import tolerance_check
 from tooltransfer_env.demos import demonstrate, task_model
 from tooltransfer_env.tasks import TeachingTolerance
@@ -67,3 +68,18 @@ def test_every_replacement_tool_achieves_each_task_at_every_corner_of_its_tolera
         if score < SUCCESS_THRESHOLD
     ]
     assert not failed
+
+
+@pytest.mark.parametrize(
+    ("command", "argv", "message"),
+    [
+        (tolerance_check, ["--tools", "mug,spoon"], "unknown tool 'spoon'; valid tools: hammer,"),
+        (tolerance_check, ["--tasks", "push"], "unknown task 'push'; valid tasks: hammer, hook,"),
+        (tolerance_check, ["--scales", "1,-0.5"], "--scales must be >= 0"),
+        (competence_benchmark, ["--tasks", "sweep,push"], "unknown task 'push'; valid tasks:"),
+    ],
+)
+def test_bad_options_name_the_valid_ones(capsys, command, argv, message):
+    with pytest.raises(SystemExit):
+        command.main(argv)
+    assert message in capsys.readouterr().err
