@@ -11,6 +11,9 @@ Built-in learners, by the names the benchmark uses (:data:`BUILTIN_LEARNERS`):
 ``mean-correction``       :class:`MeanCorrection`: Eq. 4 with the average correction
 ``tool-aware``            :class:`ToolAwareTransfer`: moves the target task's working
                           region between the tools (takes a ``TransferContext``)
+``part-matching``         :class:`PartMatchingTransfer`: finds the replacement's part that
+                          relates to the corrected one as the source's parts relate (takes
+                          a ``TransferContext``; fits several tasks' matrices at once)
 ``ground-truth``          :class:`GroundTruthTransform`: the true offset - an upper bound,
                           not learned
 ========================  ==============================================================
@@ -28,6 +31,7 @@ from tooltransfer_env.validation import load_class_instance
 from .ground_truth import GroundTruthTransform
 from .mean_correction import MeanCorrection
 from .no_transform import NoTransform
+from .part_matching import PartMatchingTransfer
 from .rigid_offset import RigidOffset
 from .tool_aware import ToolAwareTransfer
 from .transfer_by_correction import TransferByCorrection
@@ -37,6 +41,7 @@ __all__ = [
     "GroundTruthTransform",
     "MeanCorrection",
     "NoTransform",
+    "PartMatchingTransfer",
     "RigidOffset",
     "ToolAwareTransfer",
     "TransferByCorrection",
@@ -60,6 +65,7 @@ BUILTIN_LEARNERS: dict[str, Callable[[], Learner]] = {
     "rigid-offset": RigidOffset,
     "mean-correction": MeanCorrection,
     "tool-aware": ToolAwareTransfer,
+    "part-matching": PartMatchingTransfer,
     "ground-truth": GroundTruthTransform,
 }
 """Learner name → factory with no arguments (seed 0 for the paper's RANSAC learners)."""

@@ -101,7 +101,7 @@ def free_in_front(points: np.ndarray, normals: np.ndarray, chunk: int = 256) -> 
 _free_cache: dict[bytes, np.ndarray] = {}
 
 
-def _free_candidates(cloud: ToolObservation) -> np.ndarray:
+def free_candidates(cloud: ToolObservation) -> np.ndarray:
     """Indices of the cloud's points that face freely (remembered: clouds repeat per tool)."""
     key = cloud.points.tobytes() + cloud.normals.tobytes()
     if key not in _free_cache:
@@ -153,7 +153,7 @@ class ToolAwareTransfer:
         point = contacts.points.mean(axis=0)
         direction /= np.linalg.norm(direction)
         cloud = context.replacement
-        free = _free_candidates(cloud)
+        free = free_candidates(cloud)
         if free.size == 0:
             return RigidOffsetTransform(
                 seed, {**base, "model": "seed", "reason": "no surface of the tool faces freely"}

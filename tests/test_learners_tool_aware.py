@@ -12,8 +12,11 @@ from tooltransfer_env.baselines import BUILTIN_LEARNERS, ToolAwareTransfer, load
 from tooltransfer_env.baselines.tool_aware import free_in_front, tilts
 from tooltransfer_env.benchmarks.studies import tool_aware_cells
 from tooltransfer_env.corrections import CorrectionMatrix
+from tooltransfer_env.corrections.oracle import CorrectionOracle
+from tooltransfer_env.envs.tool_transfer import ToolTransferEnv
 from tooltransfer_env.learners import (
     Contacts,
+    CorrectedTask,
     RigidOffsetTransform,
     TaskDemonstration,
     ToolObservation,
@@ -47,8 +50,12 @@ def test_takes_context_reads_the_signature():
     assert takes_context(_Keyword())
     assert not takes_context(object())  # no fit at all
     assert takes_context(ToolAwareTransfer())
+    context_learners = {"tool-aware", "part-matching"}
+    assert all(takes_context(load_learner(name)) for name in context_learners)
     assert not any(
-        takes_context(load_learner(name)) for name in BUILTIN_LEARNERS if name != "tool-aware"
+        takes_context(load_learner(name))
+        for name in BUILTIN_LEARNERS
+        if name not in context_learners
     )
 
 
@@ -61,7 +68,9 @@ def test_context_type_has_no_ground_truth_field():
             "same_task",
             "demonstration",
             "contacts",
+            "corrected_tasks",
         },
+        CorrectedTask: {"demonstration", "source_contacts", "replacement_contacts"},
         ToolObservation: {"vertices", "faces", "points", "normals", "mass"},
         TaskDemonstration: {"times", "poses", "keyframe_times", "constraints"},
         Contacts: {"points", "normals", "times"},
@@ -212,6 +221,8 @@ def _stripped(name: str) -> tools.Tool:
 def _same(a, b) -> bool:
     if dataclasses.is_dataclass(a):
         return all(_same(getattr(a, f.name), getattr(b, f.name)) for f in dataclasses.fields(a))
+    if isinstance(a, tuple):
+        return len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b, strict=True))
     if isinstance(a, np.ndarray):
         return a.dtype == b.dtype and a.shape == b.shape and a.tobytes() == b.tobytes()
     return a == b
@@ -230,13 +241,20 @@ def test_no_tooltip_metadata_reaches_a_learner():
         [0.05, -0.02, 0.1], geo.quat_from_matrix(_rotation_to([0, 0, 1], [1, 0, 1]))
     )
     corrections = _corrections(offset, rng, count=10)
+    hook_plan = task_model(demonstrate("hook", source, seed=1)).plan()
+    env = ToolTransferEnv(task="hook", tool=replacement, control_mode="ee_pose")
+    hook_matrix = CorrectionOracle(env, source).collect(hook_plan, seed=1)
+    corrected = [(hook_matrix, hook_plan)]
     with_tips = transfer_context(
-        tools.get(source), tools.get(replacement), "hook", task, plan, 1, True
+        tools.get(source), tools.get(replacement), task, plan, corrected, 1, True
     )
     without = transfer_context(
-        _stripped(source), _stripped(replacement), "hook", task, plan, 1, True
+        _stripped(source), _stripped(replacement), task, plan, corrected, 1, True
     )
     assert len(with_tips.contacts.points) > 20  # the demonstration did touch the pom-poms
+    (hook,) = with_tips.corrected_tasks
+    assert len(hook.source_contacts.points) > 0  # the hammer's demonstration pulled the box
+    assert len(hook.replacement_contacts.points) > 0  # so did the mug, corrected
     assert _same(with_tips, without)
     for name in BUILTIN_LEARNERS:
         if name == "ground-truth":

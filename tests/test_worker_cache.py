@@ -56,14 +56,14 @@ def test_warm_worker_gives_the_records_of_a_fresh_one(tmp_path):
     worker_cache.clear()
 
     def job(task: str) -> UnitJob:
-        return UnitJob(_unit(task), DEFAULT_TEACHER, True, tmp_path / f"{task}.npz")
+        return UnitJob(_unit(task), DEFAULT_TEACHER, True, (tmp_path / f"{task}.npz",))
 
     _records(job("hook"))
     warm, collected = _records(job("hammer"))
     hits, _ = worker_cache.stats()["executions"]
     assert hits == 2, worker_cache.stats()  # no-tf and ground-truth: same poses as unit A's
     worker_cache.clear()
-    fresh, _ = _records(replace(job("hammer"), corrections=collected[0].matrix))
+    fresh, _ = _records(replace(job("hammer"), corrections=(collected[0].matrix,)))
     assert worker_cache.stats()["executions"] == (0, 3)
     assert warm.keys() == fresh.keys() and len(warm) == 3
     for key, record in warm.items():
@@ -82,7 +82,7 @@ def test_a_worker_that_finished_a_unit_gets_one_sharing_its_executions_next(tmp_
         for t in ("hook", "sweep")
         for r in ("mug", "scrub-brush")
     ]
-    jobs = deque(UnitJob(u, DEFAULT_TEACHER, True, tmp_path / f"{u.name}.npz") for u in units)
+    jobs = deque(UnitJob(u, DEFAULT_TEACHER, True, (tmp_path / f"{u.name}.npz",)) for u in units)
     first = jobs[0]
     assert _take(jobs, None) is first  # nothing finished yet: queue order
     taken = _take(jobs, first)  # (sweep, mug) before (hook, scrub-brush): same source/replacement

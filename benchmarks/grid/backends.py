@@ -303,10 +303,11 @@ def _remaining(attempt: _Attempt) -> list[str]:
 
 
 def with_saved_corrections(job: UnitJob) -> UnitJob:
-    """``job`` carrying its correction matrix if the driver saved one (workers read no files)."""
-    if job.corrections is None and job.corrections_path.exists():
-        return replace(job, corrections=CorrectionMatrix.load(job.corrections_path))
-    return job
+    """``job`` carrying the correction matrices the driver saved (workers read no files)."""
+    saved = tuple(
+        CorrectionMatrix.load(path) if path.exists() else None for path in job.corrections_paths
+    )
+    return replace(job, corrections=saved) if any(m is not None for m in saved) else job
 
 
 def _take(queue: deque[UnitJob], finished: UnitJob | None) -> UnitJob:
@@ -349,7 +350,7 @@ def supervise(
                         attempt.guard = event if event.keys else None
                         attempt.guard_since = time.monotonic()
                     elif isinstance(event, Collected):  # the driver writes every file
-                        event.matrix.save(attempt.job.corrections_path)
+                        event.matrix.save(attempt.job.corrections_paths[event.index])
                     elif isinstance(event, dict):
                         attempt.saved.add(event["key"])
                         yield [event]

@@ -3,11 +3,15 @@
 A *cell* is (demo task, source tool, correction task, replacement tool, learner, seed).  The
 paper's protocols (Sec. 5.4): ``within`` - corrections on the demonstrated task itself
 (3 tasks × 3 sources × 2 replacements = 18 cells per learner and seed); ``across`` -
-corrections on each of the two other tasks (36); ``all`` - both (54).
+corrections on each of the two other tasks (36); ``all`` - both (54).  ``multi-task`` -
+corrections on both other tasks at once, transferred to the third (leave one task out; 18):
+the cell's correction task names them joined by ``+`` (``hook+sweep``), in task order.
 
 Work is grouped into *units* of one correction matrix: (correction task, source,
 replacement, seed).  A unit collects the corrections once, fits every learner on the same
-matrix (a fair comparison) and executes each demo task of the protocol that uses it.
+matrix (a fair comparison) and executes each demo task of the protocol that uses it.  A
+multi-task unit needs one matrix per correction task, each the matrix a single-task unit
+of that task collects (the same file).
 """
 
 from __future__ import annotations
@@ -16,8 +20,21 @@ from dataclasses import asdict, dataclass
 
 from tooltransfer_env.validation import check_choice
 
-PROTOCOLS = ("within", "across", "all", "extended")
-"""Grid protocols: the paper's Sec. 5.4, and ``extended`` (its cells over generated tools)."""
+PROTOCOLS = ("within", "across", "all", "extended", "multi-task")
+"""Grid protocols: the paper's Sec. 5.4, ``extended`` (its cells over generated tools) and
+``multi-task`` (corrections on two tasks, transfer to the third)."""
+TASK_JOINER = "+"
+"""Joins a multi-task cell's correction tasks into its ``correction_task``."""
+
+
+def correction_tasks_of(correction_task: str) -> tuple[str, ...]:
+    """The tasks a cell's or unit's ``correction_task`` names (several for multi-task)."""
+    return tuple(correction_task.split(TASK_JOINER))
+
+
+def matrix_name(correction_task: str, source_tool: str, replacement_tool: str, seed: int) -> str:
+    """File-name-safe identifier of one task's correction matrix."""
+    return f"{correction_task}_{source_tool}_{replacement_tool}_seed{seed}"
 
 
 @dataclass(frozen=True, order=True)
@@ -41,6 +58,11 @@ class Cell:
         """Whether the corrections came from the demonstrated task itself."""
         return self.demo_task == self.correction_task
 
+    @property
+    def multi_task(self) -> bool:
+        """Whether the corrections came from several tasks (the multi-task protocol)."""
+        return len(correction_tasks_of(self.correction_task)) > 1
+
 
 @dataclass(frozen=True, order=True)
 class Unit:
@@ -54,9 +76,22 @@ class Unit:
     learners: tuple[str, ...]
 
     @property
+    def correction_tasks(self) -> tuple[str, ...]:
+        """The tasks the unit's matrices are collected on (one, or several for multi-task)."""
+        return correction_tasks_of(self.correction_task)
+
+    @property
     def name(self) -> str:
-        """File-name-safe identifier of the unit's correction matrix."""
-        return f"{self.correction_task}_{self.source_tool}_{self.replacement_tool}_seed{self.seed}"
+        """File-name-safe identifier of the unit."""
+        return matrix_name(self.correction_task, self.source_tool, self.replacement_tool, self.seed)
+
+    @property
+    def matrix_names(self) -> tuple[str, ...]:
+        """The identifiers of its correction matrices, one per correction task."""
+        return tuple(
+            matrix_name(task, self.source_tool, self.replacement_tool, self.seed)
+            for task in self.correction_tasks
+        )
 
     def cells(self) -> list[Cell]:
         """Every cell this unit produces."""
@@ -92,6 +127,27 @@ def make_units(
     seeds: tuple[int, ...],
 ) -> list[Unit]:
     """All units of a grid, in a fixed order."""
+    check_choice("protocol", protocol, PROTOCOLS)
+    if protocol == "multi-task":
+        if len(tasks) < 3:
+            raise ValueError(
+                f"--protocol multi-task corrects on two tasks and transfers to a third; "
+                f"got --tasks {','.join(tasks)}"
+            )
+        return [
+            Unit(
+                TASK_JOINER.join(t for t in tasks if t != target),
+                source,
+                replacement,
+                seed,
+                (target,),
+                learners,
+            )
+            for seed in seeds
+            for target in tasks
+            for source in sources
+            for replacement in replacements
+        ]
     return [
         Unit(task, source, replacement, seed, demo_tasks_for(protocol, task, tasks), learners)
         for seed in seeds

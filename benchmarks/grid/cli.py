@@ -157,7 +157,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         default="all",
         choices=PROTOCOLS,
         help="within-task, across-task, or both (default: all); extended: both, "
-        "transferred to generated tools of the replacement families",
+        "transferred to generated tools of the replacement families; multi-task: corrections "
+        "on two tasks, transferred to the third",
     )
     parser.add_argument(
         "--family-size",
@@ -465,7 +466,7 @@ def _run(args: argparse.Namespace, config: dict[str, Any]) -> Path:
             unit,
             args.teacher,
             args.randomize,
-            results.corrections_path(unit.name),
+            tuple(results.corrections_path(name) for name in unit.matrix_names),
             frozenset(finished),
             tuple(args.imports),
             videos={cell.key: videos[cell.key] for cell in unit.cells() if cell.key in videos},

@@ -70,15 +70,17 @@ class UnitJob:
     unit: Unit
     teacher: str
     randomize: bool
-    corrections_path: Path
-    """Where the driver saves the unit's correction matrix (workers never write files)."""
+    corrections_paths: tuple[Path, ...]
+    """Where the driver saves the unit's correction matrices, one per correction task
+    (workers never write files)."""
     skip: frozenset[str] = frozenset()
     """Keys of cells already finished (not executed again)."""
     imports: tuple[str, ...] = ()
     """Modules imported before the unit runs (e.g. ones that register user tools)."""
-    corrections: CorrectionMatrix | None = None
-    """The matrix saved by an earlier run (loaded by the driver), so a worker on any node
-    fits the same matrix; ``None``: the worker collects it and sends it back."""
+    corrections: tuple[CorrectionMatrix | None, ...] = ()
+    """Per correction task, the matrix saved by an earlier run (loaded by the driver), so a
+    worker on any node fits the same matrix; ``None`` or missing: the worker collects it and
+    sends it back."""
     videos: Mapping[str, Path] = field(default_factory=dict)
     """Cell key → mp4 path, for the cells whose execution is recorded (``--videos``)."""
     learner_inputs: str = DEFAULT_LEARNER_INPUTS
@@ -95,20 +97,27 @@ def import_modules(names: Sequence[str]) -> None:
             raise ValueError(f"cannot import module {name!r} given by --import: {error}") from error
 
 
+def saved_matrix(job: UnitJob, index: int) -> CorrectionMatrix | None:
+    """The saved matrix of the unit's ``index``-th correction task, if the driver gave one."""
+    return job.corrections[index] if index < len(job.corrections) else None
+
+
 def collect_corrections(
-    job: UnitJob, keys: tuple[str, ...]
+    job: UnitJob, index: int, keys: tuple[str, ...]
 ) -> Generator[Guard, None, tuple[CorrectionMatrix, float]]:
-    """The unit's correction matrix (the saved one if given) and the seconds spent collecting.
+    """The unit's ``index``-th correction matrix (the saved one if given) and its seconds.
 
     Each call of the teacher runs between :class:`Guard` events on behalf of ``keys`` (the
     unit's cells to run), so a teacher that hangs or kills its process fails those cells.
     """
-    if job.corrections is not None:
-        return job.corrections, 0.0
+    saved = saved_matrix(job, index)
+    if saved is not None:
+        return saved, 0.0
     unit = job.unit
+    task = unit.correction_tasks[index]
     start = time.perf_counter()
-    plan = worker_cache.plan(unit.correction_task, unit.source_tool, unit.seed, job.randomize)
-    env = worker_cache.env(unit.correction_task, unit.replacement_tool, job.randomize)
+    plan = worker_cache.plan(task, unit.source_tool, unit.seed, job.randomize)
+    env = worker_cache.env(task, unit.replacement_tool, job.randomize)
     calls = CorrectionOracle(env, unit.source_tool, job.teacher).collecting(plan, seed=unit.seed)
     while True:
         try:
@@ -116,6 +125,28 @@ def collect_corrections(
         except StopIteration as done:
             return done.value, time.perf_counter() - start
         yield RETURNED if call is None else Guard(keys, f"{call} of teacher {job.teacher!r}")
+
+
+def pooled(matrices: Sequence[CorrectionMatrix]) -> CorrectionMatrix:
+    """Several views' rows as one matrix, for a learner that fits one (multi-task protocol).
+
+    Keyframe times are left out: rows of different episodes share no clock.
+    """
+    if len(matrices) == 1:
+        return matrices[0]
+
+    def stacked(name: str) -> np.ndarray | None:
+        values = [getattr(matrix, name) for matrix in matrices]
+        return None if any(value is None for value in values) else np.concatenate(values)
+
+    labels = [matrix.constraints for matrix in matrices]
+    return CorrectionMatrix(
+        np.concatenate([matrix.original for matrix in matrices]),
+        np.concatenate([matrix.corrected for matrix in matrices]),
+        corrected_mask=stacked("corrected_mask"),
+        reachable=stacked("reachable"),
+        constraints=None if any(c is None for c in labels) else sum(map(tuple, labels), ()),
+    )
 
 
 def transform_error(
@@ -209,6 +240,8 @@ class Collected:
     """
 
     matrix: CorrectionMatrix
+    index: int = 0
+    """Which of the unit's correction tasks it is for."""
 
 
 Event = Guard | Collected | dict[str, Any]
@@ -266,39 +299,62 @@ def _poses_problem(applied: Any, poses: np.ndarray, learner: str) -> str | None:
     return None
 
 
-def _fit(name: str, matrix: CorrectionMatrix, context: TransferContext | None = None) -> _Fit:
-    """Fit learner ``name`` on ``matrix``, a learner's view (and the context, if it takes one)."""
+def _fit(
+    name: str, views: Sequence[CorrectionMatrix], context: TransferContext | None = None
+) -> _Fit:
+    """Fit learner ``name`` on ``views`` of the unit's matrices (and the context, if taken).
+
+    Several views (multi-task) go to ``fit_tasks`` if the learner has one, else to ``fit``
+    as one :func:`pooled` matrix.
+    """
     start = time.perf_counter()
     try:
         learner = load_learner(name)
-        transform = learner.fit(matrix, context) if context is not None else learner.fit(matrix)
+        arguments = () if context is None else (context,)
+        if len(views) > 1 and callable(getattr(learner, "fit_tasks", None)):
+            transform = learner.fit_tasks(list(views), *arguments)
+        else:
+            transform = learner.fit(pooled(views), *arguments)
     except Exception:  # a user's learner may raise anything; the grid goes on
         return _Fit(None, time.perf_counter() - start, traceback.format_exc(limit=3))
     return _Fit(transform, time.perf_counter() - start, _transform_problem(transform, name))
 
 
 def _fits_with_context(
-    job: UnitJob, cells: Sequence[Cell], matrix: CorrectionMatrix, demo_task: str, plan: Plan
+    job: UnitJob,
+    cells: Sequence[Cell],
+    matrices: Sequence[CorrectionMatrix],
+    views: Sequence[CorrectionMatrix],
+    demo_task: str,
+    plan: Plan,
 ) -> Iterator[Guard | tuple[str, _Fit]]:
-    """Fit each context-taking learner of ``cells`` for ``demo_task`` (guards around each)."""
+    """Fit each context-taking learner of ``cells`` for ``demo_task`` (guards around each).
+
+    ``matrices`` are the unit's full matrices (the context is observed from them), ``views``
+    what the learners are shown of them.
+    """
     names = [name for name in dict.fromkeys(c.learner for c in cells) if name != GROUND_TRUTH]
     names = [name for name in names if takes_context(load_learner(name))]
     if not names:
         return
     unit = job.unit
+    corrected = [
+        (matrix, worker_cache.plan(task, unit.source_tool, unit.seed, job.randomize))
+        for matrix, task in zip(matrices, unit.correction_tasks, strict=True)
+    ]
     context = transfer_context(
         tools.get(unit.source_tool),
         tools.get(unit.replacement_tool),
-        unit.correction_task,
         demo_task,
         plan,
+        corrected,
         unit.seed,
         job.randomize,
     )
     for name in names:
         keys = tuple(c.key for c in cells if c.learner == name and c.demo_task == demo_task)
         yield Guard(keys, f"fit() of learner {name!r} for demo task {demo_task!r}")
-        fit = _fit(name, matrix, context)
+        fit = _fit(name, views, context)
         yield RETURNED
         yield name, fit
 
@@ -348,28 +404,35 @@ def _run_unit(job: UnitJob) -> Iterator[Event]:
     cells = [c for c in unit.cells() if c.key not in job.skip]
     if not cells:
         return
-    matrix, corrections_s = yield from collect_corrections(job, tuple(c.key for c in cells))
-    if job.corrections is None:
-        yield Collected(matrix)
+    keys = tuple(c.key for c in cells)
+    matrices, corrections_s = [], 0.0
+    for index in range(len(unit.correction_tasks)):
+        matrix, seconds = yield from collect_corrections(job, index, keys)
+        if saved_matrix(job, index) is None:
+            yield Collected(matrix, index)
+        matrices.append(matrix)
+        corrections_s += seconds
+    matrix = pooled(matrices)
     structure = structure_columns(matrix)
     # Rows whose teacher pose the arm could not reach (None: a matrix saved without the flag).
     unreachable = None if matrix.reachable is None else int((~matrix.reachable).sum())
-    view = learner_view(matrix, job.learner_inputs)
+    views = [learner_view(m, job.learner_inputs) for m in matrices]
     fits: dict[str, _Fit] = {}
     for name in dict.fromkeys(c.learner for c in cells):
         if name != GROUND_TRUTH and not takes_context(load_learner(name)):
             keys = tuple(c.key for c in cells if c.learner == name)
             yield Guard(keys, f"fit() of learner {name!r}")
-            fits[name] = _fit(name, view)
+            fits[name] = _fit(name, views)
             yield RETURNED
     for demo_task in dict.fromkeys(c.demo_task for c in cells):
         plan = worker_cache.plan(demo_task, unit.source_tool, unit.seed, job.randomize)
         true_offset = true_transform(demo_task, unit.source_tool, unit.replacement_tool)
-        similar = tooltip_similar(
-            unit.source_tool, unit.replacement_tool, unit.correction_task, demo_task
+        similar = all(
+            tooltip_similar(unit.source_tool, unit.replacement_tool, task, demo_task)
+            for task in unit.correction_tasks
         )
         task_fits = dict(fits)
-        for event in _fits_with_context(job, cells, view, demo_task, plan):
+        for event in _fits_with_context(job, cells, matrices, views, demo_task, plan):
             if isinstance(event, Guard):
                 yield event
             else:

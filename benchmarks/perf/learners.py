@@ -84,31 +84,35 @@ def tool_aware_fit_time() -> list[Row]:
     """Median time per grid cell to fill a context and to fit ``tool-aware`` with it.
 
     Real contexts (replays in MuJoCo) for every task, source tool and replacement tool at
-    seed 0, with a synthetic matrix of the correction task.  The first context of a (task,
-    source tool) replays the demonstration; its pieces (clouds, contacts, free surfaces) are
-    then cached, as in a grid worker, and the cells after it cost the fit only.
+    seed 0, with the correction task's matrix from the oracle.  The first context of a cell
+    replays the demonstrations and the correction episode; its pieces (clouds, contacts, free
+    surfaces) are then cached, as in a grid worker, and the cells after it cost the fit only.
     """
     from tooltransfer_env import tools
+    from tooltransfer_env.corrections.oracle import CorrectionOracle
+    from tooltransfer_env.envs.tool_transfer import ToolTransferEnv
     from tooltransfer_env.learners.observe import transfer_context
     from tooltransfer_env.skills.demos import demonstrate, task_model
 
     learner = ToolAwareTransfer()
-    rng = np.random.default_rng(SEED)
     first, build, fit = [], [], []
     for task in synthetic.TASKS:
         for source in tools.SOURCE_TOOLS:
             plan = task_model(demonstrate(task, source, SEED)).plan()
+            correction_task = synthetic.TASKS[(synthetic.TASKS.index(task) + 1) % 3]
+            corrected_plan = task_model(demonstrate(correction_task, source, SEED)).plan()
             for replacement in tools.REPLACEMENT_TOOLS:
-                correction_task = synthetic.TASKS[(synthetic.TASKS.index(task) + 1) % 3]
-                matrix = synthetic.synthetic_matrix(
-                    rng, "orientation", correction_task, source, replacement
-                ).corrections
+                env = ToolTransferEnv(
+                    task=correction_task, tool=replacement, control_mode="ee_pose"
+                )
+                matrix = CorrectionOracle(env, source).collect(corrected_plan, seed=SEED)
+                env.close()
                 arguments = (
                     tools.get(source),
                     tools.get(replacement),
-                    correction_task,
                     task,
                     plan,
+                    [(matrix, corrected_plan)],
                     SEED,
                 )
                 start = time.perf_counter()

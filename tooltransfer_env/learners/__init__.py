@@ -40,9 +40,11 @@ The benchmark accepts any such class by ``module:Class``
 
 **Learners that see the tools.**  A learner whose ``fit`` takes a second parameter,
 ``fit(corrections, context)``, is given a :class:`TransferContext`: what the robot could
-observe of the two tools and of the target task (meshes and point clouds with normals in the
+observe of the two tools and of the tasks (meshes and point clouds with normals in the
 gripper frame, masses, whether the corrections come from the target task, the source tool's
-demonstration of the target task and where it touched the task's objects).
+demonstration of the target task and where it touched the task's objects, and for each task
+the corrections come from: the source's demonstration and contacts there, and where the
+replacement touched that task's objects while the corrections were executed).
 :func:`takes_context` tells the two forms apart by ``fit``'s signature; the benchmark then
 fits such a learner once per target task.  The context holds no tool or task name, tooltip
 frame or true transform, and the corrections a learner is fitted on are a view without them
@@ -305,6 +307,25 @@ class Contacts:
 
 
 @dataclass(frozen=True, eq=False)
+class CorrectedTask:
+    """What the robot observed on a task it was corrected on (one per correction matrix).
+
+    Attributes:
+        demonstration: the source tool's demonstration of that task (the plan the teacher
+            corrected).
+        source_contacts: where the source tool touched that task's objects while its
+            demonstration was replayed (source gripper frame).
+        replacement_contacts: where the replacement tool touched that task's objects while
+            the corrections were executed: the source's plan, moved to each confirmed pose at
+            its keyframe and blended back, as during teaching (replacement gripper frame).
+    """
+
+    demonstration: TaskDemonstration
+    source_contacts: Contacts
+    replacement_contacts: Contacts
+
+
+@dataclass(frozen=True, eq=False)
 class TransferContext:
     """What a learner may know besides the corrections: the tools as observed, and the task.
 
@@ -318,6 +339,9 @@ class TransferContext:
             (within-task) or from another one (across-task).
         demonstration: the source tool's demonstration of the target task.
         contacts: where that demonstration touched the target task's objects.
+        corrected_tasks: what was observed on each task the corrections come from, in the
+            order of the correction matrices (one for the paper's protocols, several for the
+            multi-task protocol; empty when the caller observed none).
     """
 
     source: ToolObservation
@@ -325,6 +349,10 @@ class TransferContext:
     same_task: bool
     demonstration: TaskDemonstration
     contacts: Contacts
+    corrected_tasks: tuple[CorrectedTask, ...] = ()
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "corrected_tasks", tuple(self.corrected_tasks))
 
 
 def takes_context(learner: object) -> bool:
