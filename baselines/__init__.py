@@ -14,6 +14,8 @@ Built-in learners, by the names the benchmark uses (:data:`BUILTIN_LEARNERS`):
 ``part-matching``         :class:`PartMatchingTransfer`: finds the replacement's part that
                           relates to the corrected one as the source's parts relate (takes
                           a ``TransferContext``; fits several tasks' matrices at once)
+``surface-search``        :class:`SurfaceSearch`: tries the replacement's surfaces on the
+                          target task (the trial-and-error track, ``--trials``)
 ``ground-truth``          :class:`GroundTruthTransform`: the true offset - an upper bound,
                           not learned
 ========================  ==============================================================
@@ -33,6 +35,7 @@ from .mean_correction import MeanCorrection
 from .no_transform import NoTransform
 from .part_matching import PartMatchingTransfer
 from .rigid_offset import RigidOffset
+from .surface_search import SurfaceSearch
 from .tool_aware import ToolAwareTransfer
 from .transfer_by_correction import TransferByCorrection
 
@@ -43,6 +46,7 @@ __all__ = [
     "NoTransform",
     "PartMatchingTransfer",
     "RigidOffset",
+    "SurfaceSearch",
     "ToolAwareTransfer",
     "TransferByCorrection",
     "load_learner",
@@ -66,6 +70,7 @@ BUILTIN_LEARNERS: dict[str, Callable[[], Learner]] = {
     "mean-correction": MeanCorrection,
     "tool-aware": ToolAwareTransfer,
     "part-matching": PartMatchingTransfer,
+    "surface-search": SurfaceSearch,
     "ground-truth": GroundTruthTransform,
 }
 """Learner name → factory with no arguments (seed 0 for the paper's RANSAC learners)."""

@@ -99,6 +99,46 @@ def _angles(directions: np.ndarray, direction: np.ndarray) -> np.ndarray:
     return np.arccos(np.clip(directions @ direction, -1.0, 1.0))
 
 
+@dataclass(frozen=True)
+class Ranking:
+    """Every candidate transform for the target task, and how it keeps the source's relation.
+
+    Index ``i`` of each array is the replacement's free cloud point ``points[i]``.
+    """
+
+    seed: np.ndarray
+    """The rigid offset of the correction task the candidates are built from."""
+    seed_task: int
+    relations: dict[int, float]
+    """Correction task index → the source's relation angle α (rad) for it."""
+    target: WorkingPart
+    points: np.ndarray
+    normals: np.ndarray
+    candidates: np.ndarray
+    """``(N, 7)`` candidate offsets, each putting its point on the target part."""
+    mismatch: np.ndarray
+    """``(N,)`` how far (rad) each candidate's relation is from the source's."""
+    allowed: np.ndarray
+    """``(N,)`` whether it keeps the relation (see :data:`RELATION_TOLERANCE`)."""
+    change_m: np.ndarray
+    change_rad: np.ndarray
+    """``(N,)`` each candidate's distance from the seed: translation (m) and rotation (rad)."""
+
+    @property
+    def order(self) -> np.ndarray:
+        """Candidate indices, best first: those keeping the relation, then nearest the seed."""
+        closeness = self.change_rad / ANGLE_SCALE + self.change_m / DISTANCE_SCALE
+        return np.lexsort((closeness, ~self.allowed))
+
+
+@dataclass(frozen=True)
+class Fallback:
+    """Why no candidate can be ranked, and which correction task's offset stands instead."""
+
+    seed_task: int
+    reason: str
+
+
 class PartMatchingTransfer:
     """Finds the replacement's part that relates to the corrected part as the source's do."""
 
@@ -122,6 +162,20 @@ class PartMatchingTransfer:
         ``corrections[i]`` comes from the task observed in ``context.corrected_tasks[i]``.
         Without a context it is the first matrix's rigid offset.
         """
+        seeds, ranking = self.rank(corrections, context)
+        base = {"learner": LEARNER_NAME, "seed_offsets": seeds}
+        if isinstance(ranking, Fallback):
+            return RigidOffsetTransform(
+                seeds[ranking.seed_task],
+                {**base, "model": "seed", "seed_task": ranking.seed_task, "reason": ranking.reason},
+            )
+        best = int(ranking.order[0])
+        return RigidOffsetTransform(ranking.candidates[best], {**base, **describe(ranking, best)})
+
+    def rank(
+        self, corrections: Sequence[CorrectionMatrix], context: TransferContext | None
+    ) -> tuple[list[np.ndarray], Ranking | Fallback]:
+        """Each matrix's rigid offset, and the ranked candidates (or why there are none)."""
         matrices = [check_corrections(matrix) for matrix in corrections]
         if not matrices:
             raise ValueError("fit_tasks needs at least one correction matrix")
@@ -129,66 +183,61 @@ class PartMatchingTransfer:
         for matrix in matrices:
             fitted = self._offset_learner.fit(matrix)
             seeds.append(getattr(fitted, "offset", geo.IDENTITY_POSE))
-        base = {"learner": LEARNER_NAME, "seed_offsets": seeds}
-
-        def keep(index: int, reason: str) -> RigidOffsetTransform:
-            return RigidOffsetTransform(
-                seeds[index], {**base, "model": "seed", "seed_task": index, "reason": reason}
-            )
-
         if context is None:
-            return keep(0, "no context given: fit(corrections)")
+            return seeds, Fallback(0, "no context given: fit(corrections)")
         if context.same_task:
-            return keep(0, "corrected on the target task itself")
+            return seeds, Fallback(0, "corrected on the target task itself")
         if len(context.corrected_tasks) != len(matrices):
-            return keep(
+            return seeds, Fallback(
                 0,
                 f"the context observed {len(context.corrected_tasks)} corrected tasks for "
                 f"{len(matrices)} correction matrices",
             )
         target = working_part(context.contacts)
         if target is None:
-            return keep(0, "the target task's demonstration touched nothing")
+            return seeds, Fallback(0, "the target task's demonstration touched nothing")
         parts = [working_part(task.source_contacts) for task in context.corrected_tasks]
-        relations = [
-            (index, part, float(_angles(part.direction[None], target.direction)[0]))
+        relations = {
+            index: float(_angles(part.direction[None], target.direction)[0])
             for index, part in enumerate(parts)
             if part is not None
-        ]
+        }
         if not relations:
-            return keep(0, "no correction task's demonstration touched anything")
+            return seeds, Fallback(0, "no correction task's demonstration touched anything")
         cloud = context.replacement
         free = free_candidates(cloud)
         if free.size == 0:
-            return keep(0, "no surface of the tool faces freely")
-        normals = cloud.normals[free]
-        seed_index, part, relation = min(relations, key=lambda item: item[2])
-        seed = seeds[seed_index]
+            return seeds, Fallback(0, "no surface of the tool faces freely")
+        normals, points = cloud.normals[free], cloud.points[free]
+        seed_task = min(relations, key=relations.__getitem__)
+        seed, part = seeds[seed_task], parts[seed_task]
         corrected_direction = geo.rotate(geo.conjugate(seed[3:]), part.direction)
-        mismatch = np.abs(_angles(normals, corrected_direction) - relation)
+        mismatch = np.abs(_angles(normals, corrected_direction) - relations[seed_task])
         allowed = mismatch <= max(RELATION_TOLERANCE, float(mismatch.min()))
         rotations = geo.multiply(tilts(geo.rotate(seed[3:], normals), target.direction), seed[3:])
-        positions = target.point - geo.rotate(rotations, cloud.points[free])
+        positions = target.point - geo.rotate(rotations, points)
         candidates = np.concatenate([positions, rotations], axis=1)
         distance, angle = geo.pose_distance(candidates, seed)
-        cost = np.where(allowed, angle / ANGLE_SCALE + distance / DISTANCE_SCALE, np.inf)
-        best = int(np.argmin(cost))
-        return RigidOffsetTransform(
-            candidates[best],
-            {
-                **base,
-                "model": "part-relation",
-                "offset": candidates[best],
-                "seed_task": seed_index,
-                "relations_deg": {str(i): float(np.degrees(r)) for i, _, r in relations},
-                "work_point": target.point,
-                "work_direction": target.direction,
-                "candidates_keeping_relation": int(allowed.sum()),
-                "free_candidates": int(free.size),
-                "relation_mismatch_deg": float(np.degrees(mismatch[best])),
-                "chosen_point": cloud.points[free[best]],
-                "chosen_normal": normals[best],
-                "change_from_seed_mm": float(distance[best] * 1e3),
-                "change_from_seed_deg": float(np.degrees(angle[best])),
-            },
-        )
+        return seeds, Ranking(
+            seed, seed_task, relations, target, points, normals, candidates, mismatch, allowed,
+            distance, angle,
+        )  # fmt: skip
+
+
+def describe(ranking: Ranking, index: int) -> dict[str, object]:
+    """Diagnostics of choosing candidate ``index``."""
+    return {
+        "model": "part-relation",
+        "offset": ranking.candidates[index],
+        "seed_task": ranking.seed_task,
+        "relations_deg": {str(i): float(np.degrees(r)) for i, r in ranking.relations.items()},
+        "work_point": ranking.target.point,
+        "work_direction": ranking.target.direction,
+        "candidates_keeping_relation": int(ranking.allowed.sum()),
+        "free_candidates": len(ranking.points),
+        "relation_mismatch_deg": float(np.degrees(ranking.mismatch[index])),
+        "chosen_point": ranking.points[index],
+        "chosen_normal": ranking.normals[index],
+        "change_from_seed_mm": float(ranking.change_m[index] * 1e3),
+        "change_from_seed_deg": float(np.degrees(ranking.change_rad[index])),
+    }

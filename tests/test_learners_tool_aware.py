@@ -50,7 +50,7 @@ def test_takes_context_reads_the_signature():
     assert takes_context(_Keyword())
     assert not takes_context(object())  # no fit at all
     assert takes_context(ToolAwareTransfer())
-    context_learners = {"tool-aware", "part-matching"}
+    context_learners = {"tool-aware", "part-matching", "surface-search"}
     assert all(takes_context(load_learner(name)) for name in context_learners)
     assert not any(
         takes_context(load_learner(name))

@@ -28,6 +28,7 @@ import os
 import re
 import sys
 import time
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -39,7 +40,7 @@ from tooltransfer_env.baselines import load_learner
 from tooltransfer_env.benchmarks.grid.backends import BACKENDS, DEFAULT_TIMEOUT, run_units
 from tooltransfer_env.benchmarks.grid.cells import PROTOCOLS, Unit, make_units
 from tooltransfer_env.benchmarks.grid.curves import DEFAULT_REFERENCE, level_directory, write_curves
-from tooltransfer_env.benchmarks.grid.pipeline import UnitJob, import_modules
+from tooltransfer_env.benchmarks.grid.pipeline import UnitJob, import_modules, with_trials
 from tooltransfer_env.benchmarks.grid.storage import ResultsDir, exclusive, unique_cells
 from tooltransfer_env.corrections.teachers import (
     DEFAULT_TEACHER,
@@ -48,6 +49,7 @@ from tooltransfer_env.corrections.teachers import (
     load_teacher,
     varied_teacher,
 )
+from tooltransfer_env.learners.sandbox import takes_trials
 from tooltransfer_env.learners.view import DEFAULT_LEARNER_INPUTS, LEARNER_INPUTS
 from tooltransfer_env.provenance import commit, versions
 from tooltransfer_env.validation import check_choice
@@ -189,6 +191,15 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     )
     parser.add_argument(
         "--seeds", type=_names, default=("0",), help="comma-separated integers >= 0 (default 0)"
+    )
+    parser.add_argument(
+        "--trials",
+        type=_names,
+        default=(),
+        metavar="B1,B2,...",
+        help="the trial-and-error track: each learner of --learners with fit_with_trials "
+        "(surface-search) is run once per budget B of practice rollouts on the target task, "
+        "reported in its own table (e.g. 1,3,10; default: none)",
     )
     parser.add_argument(
         "--teacher",
@@ -345,6 +356,7 @@ def configuration(args: argparse.Namespace) -> dict[str, Any]:
             )
     for learner in args.learners:
         load_learner(learner)
+    learners = _with_trials(args.learners, args.trials)
     load_teacher(args.teacher)
     try:
         seeds = [int(seed) for seed in args.seeds]
@@ -360,7 +372,8 @@ def configuration(args: argparse.Namespace) -> dict[str, Any]:
         raise ValueError("--videos needs moviepy: pip install 'tooltransfer_env[video]'")
     return {
         "protocol": args.protocol,
-        "learners": list(args.learners),
+        "learners": learners,
+        "trials": [int(budget) for budget in args.trials],
         "seeds": seeds,
         "teacher": args.teacher,
         "learner_inputs": args.learner_inputs,
@@ -373,6 +386,27 @@ def configuration(args: argparse.Namespace) -> dict[str, Any]:
         "commit": commit(),
         "command": command(args),
     }
+
+
+def _with_trials(learners: Sequence[str], trials: Sequence[str]) -> list[str]:
+    """The cells' learner names: each trial learner once per budget of ``trials``."""
+    if not trials:
+        return list(learners)
+    budgets = []
+    for budget in trials:
+        if not budget.isdigit() or int(budget) < 1:
+            raise ValueError(f"--trials takes integers >= 1; got {','.join(trials)}")
+        budgets.append(int(budget))
+    if len(set(budgets)) < len(budgets):
+        raise ValueError(f"--trials lists a budget more than once; got {','.join(trials)}")
+    searching = [name for name in learners if takes_trials(load_learner(name))]
+    if not searching:
+        raise ValueError(
+            "--trials needs a learner with fit_with_trials(corrections, context, sandbox) in "
+            f"--learners (built in: surface-search); got {','.join(learners)}"
+        )
+    names = [name for name in learners if name not in searching]
+    return names + [with_trials(name, budget) for name in searching for budget in budgets]
 
 
 def command(args: argparse.Namespace) -> str:
@@ -389,6 +423,8 @@ def command(args: argparse.Namespace) -> str:
         words += ["--replacements", ",".join(args.replacements)]
     words += ["--tasks", ",".join(args.tasks), "--sources", ",".join(args.sources)]
     words += ["--learners", ",".join(args.learners), "--seeds", ",".join(args.seeds)]
+    if args.trials:
+        words += ["--trials", ",".join(args.trials)]
     words += ["--teacher", args.teacher, "--learner-inputs", args.learner_inputs]
     if not args.randomize:
         words.append("--no-randomize")
@@ -451,7 +487,7 @@ def units_of(args: argparse.Namespace, config: dict[str, Any]) -> list[Unit]:
         tuple(args.tasks),
         tuple(args.sources),
         tuple(config["replacements"]),
-        tuple(args.learners),
+        tuple(config["learners"]),
         tuple(config["seeds"]),
     )
 

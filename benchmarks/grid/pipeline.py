@@ -51,6 +51,7 @@ from tooltransfer_env.corrections.structure import structure_columns
 from tooltransfer_env.envs.video import FrameRecorder
 from tooltransfer_env.learners import TransferContext, takes_context, to_jsonable
 from tooltransfer_env.learners.observe import transfer_context
+from tooltransfer_env.learners.sandbox import Sandbox, Trial, practice_seeds
 from tooltransfer_env.learners.view import DEFAULT_LEARNER_INPUTS, learner_view
 from tooltransfer_env.skills.demos import Execution, execute_plan
 from tooltransfer_env.skills.plan import Plan
@@ -58,6 +59,22 @@ from tooltransfer_env.tools.ground_truth import tooltip_similar, true_transform
 
 GROUND_TRUTH = "ground-truth"
 """The one learner name that gets the demo task's true transform (the upper bound)."""
+TRIALS_MARK = "@trials="
+"""Marks a cell of the trial-and-error track: ``NAME@trials=B``, learner ``NAME`` given a
+:class:`~tooltransfer_env.learners.sandbox.Sandbox` of B practice rollouts."""
+
+
+def trial_learner(name: str) -> tuple[str, int | None]:
+    """A cell's learner name split into the learner and its practice budget (None: no track)."""
+    base, mark, budget = name.partition(TRIALS_MARK)
+    return (base, int(budget)) if mark else (name, None)
+
+
+def with_trials(name: str, budget: int) -> str:
+    """The cell learner name of ``name`` on the trial-and-error track with ``budget``."""
+    return f"{name}{TRIALS_MARK}{budget}"
+
+
 _MIN_QUAT_NORM = 1e-6
 VIDEO_SIZE = (240, 320)
 """Height and width (pixels) of the grid's execution videos."""
@@ -300,18 +317,25 @@ def _poses_problem(applied: Any, poses: np.ndarray, learner: str) -> str | None:
 
 
 def _fit(
-    name: str, views: Sequence[CorrectionMatrix], context: TransferContext | None = None
+    name: str,
+    views: Sequence[CorrectionMatrix],
+    context: TransferContext | None = None,
+    sandbox: Sandbox | None = None,
 ) -> _Fit:
     """Fit learner ``name`` on ``views`` of the unit's matrices (and the context, if taken).
 
     Several views (multi-task) go to ``fit_tasks`` if the learner has one, else to ``fit``
-    as one :func:`pooled` matrix.
+    as one :func:`pooled` matrix; with a ``sandbox`` (the trial-and-error track), to
+    ``fit_with_trials`` (one view, or the list of several).
     """
     start = time.perf_counter()
     try:
-        learner = load_learner(name)
+        learner = load_learner(trial_learner(name)[0])
         arguments = () if context is None else (context,)
-        if len(views) > 1 and callable(getattr(learner, "fit_tasks", None)):
+        if sandbox is not None:
+            given = views[0] if len(views) == 1 else list(views)
+            transform = learner.fit_with_trials(given, context, sandbox)
+        elif len(views) > 1 and callable(getattr(learner, "fit_tasks", None)):
             transform = learner.fit_tasks(list(views), *arguments)
         else:
             transform = learner.fit(pooled(views), *arguments)
@@ -334,7 +358,7 @@ def _fits_with_context(
     what the learners are shown of them.
     """
     names = [name for name in dict.fromkeys(c.learner for c in cells) if name != GROUND_TRUTH]
-    names = [name for name in names if takes_context(load_learner(name))]
+    names = [name for name in names if _takes_context(name)]
     if not names:
         return
     unit = job.unit
@@ -353,10 +377,39 @@ def _fits_with_context(
     )
     for name in names:
         keys = tuple(c.key for c in cells if c.learner == name and c.demo_task == demo_task)
+        budget = trial_learner(name)[1]
+        sandbox = None if budget is None else _sandbox(job, demo_task, budget)
         yield Guard(keys, f"fit() of learner {name!r} for demo task {demo_task!r}")
-        fit = _fit(name, views, context)
+        fit = _fit(name, views, context, sandbox)
         yield RETURNED
         yield name, fit
+
+
+def _takes_context(name: str) -> bool:
+    """Whether the cell learner ``name`` is fitted with a context (every trial learner is)."""
+    base, budget = trial_learner(name)
+    return budget is not None or takes_context(load_learner(base))
+
+
+def _sandbox(job: UnitJob, demo_task: str, budget: int) -> Sandbox:
+    """``budget`` practice rollouts of ``demo_task`` with the unit's replacement tool.
+
+    Rollout ``i`` runs in episode :func:`~tooltransfer_env.learners.sandbox.practice_seeds`
+    ``[i]``: the source's plan for that episode's layout, transformed, executed.
+    """
+    unit = job.unit
+
+    def rollout(transform: Any, seed: int) -> Trial:
+        plan = worker_cache.plan(demo_task, unit.source_tool, seed, job.randomize)
+        applied, error = _apply(transform, plan.poses.copy(), "a practice rollout's transform")
+        if applied is None:
+            raise ValueError(error)
+        result = worker_cache.execute(
+            demo_task, unit.replacement_tool, job.randomize, plan.with_poses(applied), seed
+        )
+        return Trial(result.performance, result.success)
+
+    return Sandbox(budget, rollout, practice_seeds(unit.seed, budget))
 
 
 def _apply(transform: Any, poses: np.ndarray, learner: str) -> tuple[np.ndarray | None, str | None]:
@@ -419,7 +472,7 @@ def _run_unit(job: UnitJob) -> Iterator[Event]:
     views = [learner_view(m, job.learner_inputs) for m in matrices]
     fits: dict[str, _Fit] = {}
     for name in dict.fromkeys(c.learner for c in cells):
-        if name != GROUND_TRUTH and not takes_context(load_learner(name)):
+        if name != GROUND_TRUTH and not _takes_context(name):
             keys = tuple(c.key for c in cells if c.learner == name)
             yield Guard(keys, f"fit() of learner {name!r}")
             fits[name] = _fit(name, views)
