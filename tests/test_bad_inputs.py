@@ -4,7 +4,6 @@ The grid's faults with real processes (hangs, dying workers, kills, two runs at 
 ``test_grid_faults.py``.
 """
 
-import json
 import os
 import subprocess
 import sys
@@ -14,11 +13,13 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 import pytest
+from cell_records import scored
 
 import tooltransfer_env  # noqa: F401 - registers the ids
 from tooltransfer_env.benchmarks.grid import cli as grid
+from tooltransfer_env.benchmarks.grid.records import CellRecord
 from tooltransfer_env.benchmarks.grid.report import markdown_report, mean_table
-from tooltransfer_env.benchmarks.grid.storage import ResultsDir, exclusive
+from tooltransfer_env.benchmarks.grid.storage import ResultsDir, exclusive, read_cells
 from tooltransfer_env.corrections import CorrectionMatrix
 from tooltransfer_env.envs.tool_transfer import ToolTransferEnv
 
@@ -27,11 +28,10 @@ ONE_UNIT = ["--protocol", "within", "--tasks", "hammer", "--sources", "hammer"]
 ONE_UNIT += ["--replacements", "mug", "--workers", "1"]
 
 
-def records_of(out: Path) -> dict[str, dict]:
-    lines = (out / "cells.jsonl").read_text().splitlines()
-    records = [json.loads(line) for line in lines]
-    assert len(records) == len({r["key"] for r in records}), "a cell was saved twice"
-    return {r["learner"]: r for r in records}
+def records_of(out: Path) -> dict[str, CellRecord]:
+    records = read_cells(out)
+    assert len(records) == len({r.key for r in records}), "a cell was saved twice"
+    return {r.cell.learner: r for r in records}
 
 
 # -- 1: a learner that returns no transform is a failed cell, never the upper bound ------------
@@ -45,13 +45,13 @@ def test_learner_without_a_transform_fails_and_only_ground_truth_is_the_upper_bo
     grid.run(grid.parse_args(["--out", str(tmp_path), *ONE_UNIT, "--learners", learners]))
     records = records_of(tmp_path)
     none = records["grid_learners:ForgotReturn"]
-    assert none["status"] == "failed" and "performance" not in none
-    assert "returned None instead of a transform" in none["error"]
-    assert "forget to return" in none["error"]
+    assert none.status == "failed" and none.outcome is None
+    assert "returned None instead of a transform" in none.error
+    assert "forget to return" in none.error
     array = records["grid_learners:NotATransform"]
-    assert array["status"] == "failed" and "returned a ndarray" in array["error"]
+    assert array.status == "failed" and "returned a ndarray" in array.error
     nan = records["grid_learners:NaNPoses"]
-    assert nan["status"] == "failed" and "returned NaN or inf" in nan["error"]
+    assert nan.status == "failed" and "returned NaN or inf" in nan.error
     assert "Failed cells (3)" in markdown_report(list(records.values()))
     table = mean_table(list(records.values()), "within")["mug"]
     assert {mean for mean, _ in table.values()} == {0.0}  # none of them is scored 1.0
@@ -136,20 +136,33 @@ def test_corrupt_config_names_the_file(tmp_path):
         ResultsDir(tmp_path, {"protocol": "within"})
 
 
+GOOD_LINE = scored("hook/hammer/hook/mug/no-tf/0", 0.5).to_json().encode()
+
+
 @pytest.mark.parametrize(
     ("line", "message"),
     [
-        (b'{"key": "b", "performance": "\xff"}', "line 2 is not a cell record: invalid UTF-8"),
-        (b'{"key": "b", "performance": "high"}', "line 2 .* performance must be a finite number"),
-        (b'{"key": "b", "performance": NaN}', "line 2 .* performance must be a finite number"),
-        (b'{"key": "b", "performance": 0.5', "line 2 is not a cell record: invalid JSON"),
+        (GOOD_LINE.replace(b'"hook"', b'"\xff"', 1), "line 2 is not a cell record: invalid UTF-8"),
+        (
+            GOOD_LINE.replace(b'"performance": 0.5', b'"performance": "high"'),
+            "line 2 .* performance must be a finite number",
+        ),
+        (
+            GOOD_LINE.replace(b'"performance": 0.5', b'"performance": NaN'),
+            "line 2 .* performance must be a finite number",
+        ),
+        (GOOD_LINE[:-1], "line 2 is not a cell record: invalid JSON"),
         (b'["b"]', "line 2 .* string 'key'"),
+        (GOOD_LINE.replace(b'"steps": 100', b'"steps": 1.5'), "line 2 .* steps must be an integer"),
+        (GOOD_LINE.replace(b'"status": "ok"', b'"status": "done"'), "line 2 .* status must be one"),
+        (GOOD_LINE.replace(b'"score"', b'"scroe"'), "line 2 .* score is missing"),
+        (GOOD_LINE.replace(b"{", b'{"colour": "red", ', 1), "line 2 .* unknown field.*colour"),
     ],
 )
 def test_bad_middle_line_of_cells_names_file_and_line(tmp_path, line, message):
     results = ResultsDir(tmp_path, {"a": 1})
-    good = b'{"key": "a", "performance": 0.5}\n'
-    results.cells_path.write_bytes(good + line + b"\n" + good.replace(b'"a"', b'"c"'))
+    good = GOOD_LINE + b"\n"
+    results.cells_path.write_bytes(good + line + b"\n" + good.replace(b"no-tf", b"linear"))
     with pytest.raises(ValueError, match=r"cells\.jsonl " + message):
         results.records()
 
@@ -158,16 +171,9 @@ def test_bad_middle_line_of_cells_names_file_and_line(tmp_path, line, message):
 
 
 def test_report_counts_each_cell_once_and_says_so():
-    record = {
-        "key": "hammer/hammer/hammer/mug/no-tf/0",
-        "learner": "no-tf",
-        "replacement_tool": "mug",
-        "within": True,
-        "status": "ok",
-        "performance": 0.25,
-    }
-    other = {**record, "key": record["key"].replace("/0", "/1"), "performance": 0.75}
-    records = [record, other, {**record, "performance": 1.0}, dict(other)]
+    record = scored("hammer/hammer/hammer/mug/no-tf/0", 0.25)
+    other = scored("hammer/hammer/hammer/mug/no-tf/1", 0.75)
+    records = [record, other, scored(record.key, 1.0), other]
     assert mean_table(records, "within")["mug"]["no-tf"] == (0.5, 2)
     report = markdown_report(records)
     assert "**2 duplicate record(s) ignored**" in report

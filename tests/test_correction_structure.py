@@ -13,7 +13,6 @@ from tooltransfer_env.corrections.structure import (
     correction_structure,
     fixed_point_centre_bound,
     fixed_point_noise_floor,
-    structure_columns,
 )
 from tooltransfer_env.corrections.teachers import TeacherSettings
 from tooltransfer_env.envs.tool_transfer import ToolTransferEnv
@@ -143,9 +142,6 @@ def test_only_corrected_rows_count_and_too_few_rows_give_nan():
     assert entries["position"].translation_spread_mm < 50.0  # the 0.5 m row is left out
     assert entries["orientation"].rows == 1 and np.isnan(entries["orientation"].rotation_spread_deg)
     assert entries["free"].rows == 1
-    columns = structure_columns(matrix)
-    assert columns["structure_orientation_rotation_spread_deg"] is None  # JSON-ready
-    assert columns["structure_position_rows"] == 2
     assert correction_structure(CorrectionMatrix(original, corrected)) == ()  # no labels
 
 

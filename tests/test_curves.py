@@ -4,6 +4,7 @@ import json
 
 import numpy as np
 import pytest
+from cell_records import failed, scored
 
 from tooltransfer_env.benchmarks.grid import cli as grid
 from tooltransfer_env.benchmarks.grid.curves import level_directory, paired_difference
@@ -61,17 +62,7 @@ def test_vary_needs_a_profile_and_a_reference_among_the_learners(tmp_path):
 
 
 def _record(learner, seed, performance, task="hook"):
-    return {
-        "learner": learner,
-        "seed": seed,
-        "within": True,
-        "status": "ok",
-        "performance": performance,
-        "demo_task": task,
-        "source_tool": "hammer",
-        "correction_task": task,
-        "replacement_tool": "mug",
-    }
+    return scored(f"{task}/hammer/{task}/mug/{learner}/{seed}", performance)
 
 
 def test_a_paired_difference_is_the_mean_over_shared_cells_resampling_seeds():
@@ -81,8 +72,8 @@ def test_a_paired_difference_is_the_mean_over_shared_cells_resampling_seeds():
     difference = paired_difference(records, "mine", "best-fit", within=True)
     assert difference.mean == pytest.approx(0.15) and difference.n == 4
     assert difference.clusters == 4 and difference.low < 0.15 < difference.high
-    failed = [{**r, "status": "failed"} if r["learner"] == "mine" else r for r in records]
-    assert paired_difference(failed, "mine", "best-fit", within=True).mean == pytest.approx(-0.5)
+    lost = [failed(r.key) if r.cell.learner == "mine" else r for r in records]
+    assert paired_difference(lost, "mine", "best-fit", within=True).mean == pytest.approx(-0.5)
 
 
 @pytest.mark.slow
@@ -129,9 +120,7 @@ def test_a_report_is_the_same_whatever_order_its_cells_finished_in():
     for seed in range(3):
         for task in ("hook", "sweep", "hammer"):
             for learner in ("best-fit", "rigid-offset"):
-                record = _record(learner, seed, float(rng.uniform()), task)
-                record["key"] = f"{task}:{learner}:{seed}"
-                records.append(record)
+                records.append(_record(learner, seed, float(rng.uniform()), task))
     shuffled = [records[i] for i in rng.permutation(len(records))]
     assert markdown_report(shuffled) == markdown_report(records)
     assert "| rigid-offset | " in markdown_report(records)  # the paired difference is there

@@ -5,6 +5,7 @@ import json
 
 import numpy as np
 import pytest
+from cell_records import failed, scored
 
 from tooltransfer_env.benchmarks.grid import cli as grid
 from tooltransfer_env.benchmarks.grid import intervals
@@ -31,34 +32,19 @@ def _records(rng):
                         if learner == "no-tf"
                         else float(np.clip(quality + rng.normal(0, 0.05), 0, 1))
                     )
-                    cell = [demo, "hammer", correction, tool, learner, 0]
-                    records.append(
-                        {
-                            "key": "/".join(map(str, cell)),
-                            "demo_task": demo,
-                            "source_tool": "hammer",
-                            "correction_task": correction,
-                            "replacement_tool": tool,
-                            "learner": learner,
-                            "seed": 0,
-                            "within": demo == correction,
-                            "status": "ok",
-                            "performance": score,
-                            "teacher": "minimal-effort",
-                        }
-                    )
-    records[1]["status"], records[1]["error"] = "failed", "boom"  # a failed cell counts as 0
+                    records.append(scored(f"{demo}/hammer/{correction}/{tool}/{learner}/0", score))
+    records[1] = failed(records[1].key)  # a failed cell counts as 0
     return records
 
 
 def test_family_intervals_resample_tools_and_paper_tables_keep_built_in_tools():
     records = _records(np.random.default_rng(0))
     table = family_table(records, within=False)
-    chosen = [r for r in records if not r["within"] and r["replacement_tool"].startswith("mug.")]
-    chosen = sorted((r for r in chosen if r["learner"] == "best-fit"), key=lambda r: r["key"])
-    values = [r["performance"] if r["status"] == "ok" else 0.0 for r in chosen]
+    chosen = [r for r in records if not r.within and r.cell.replacement_tool.startswith("mug.")]
+    chosen = sorted((r for r in chosen if r.cell.learner == "best-fit"), key=lambda r: r.key)
+    values = [r.outcome.performance if r.ok else 0.0 for r in chosen]
     direct = bootstrap_mean(
-        values, np.random.default_rng(intervals.SEED), [r["replacement_tool"] for r in chosen]
+        values, np.random.default_rng(intervals.SEED), [r.cell.replacement_tool for r in chosen]
     )
     assert table["mug"]["best-fit"] == direct
     assert direct.clusters == 3 and direct.n == 3 * 6

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from cell_records import scored
 
 from tooltransfer_env import geometry as geo
 from tooltransfer_env import tools
@@ -17,7 +18,7 @@ from tooltransfer_env.benchmarks.grid import cli as grid
 from tooltransfer_env.benchmarks.grid.cells import make_units
 from tooltransfer_env.benchmarks.grid.pipeline import tooltip_error
 from tooltransfer_env.benchmarks.grid.report import markdown_report
-from tooltransfer_env.benchmarks.grid.storage import ResultsDir
+from tooltransfer_env.benchmarks.grid.storage import ResultsDir, read_cells
 from tooltransfer_env.skills.plan import Plan
 from tooltransfer_env.tools.ground_truth import true_transform
 
@@ -105,7 +106,7 @@ def test_user_learner_and_failing_learner(tmp_path, monkeypatch):
     assert len(user) == len(broken) == 2
     assert all(r["status"] == "ok" for r in user)
     assert all(r["status"] == "failed" and "broken on purpose" in r["error"] for r in broken)
-    assert "Failed cells (2)" in markdown_report(records)
+    assert "Failed cells (2)" in markdown_report(read_cells(tmp_path))
     bare = [r for r in records if r["learner"] == "grid_learners:BareTransform"]
     assert [r["status"] for r in bare] == ["ok", "ok"] and bare[0]["diagnostics"] == {}
 
@@ -218,10 +219,11 @@ def test_sigkill_midway_then_rerun_has_every_cell_once(tmp_path):
 
 def test_cut_last_line_is_repaired(tmp_path):
     results = ResultsDir(tmp_path, {"a": 1})
-    results.append([{"key": "x"}, {"key": "y"}])
+    x, y = scored("hook/hammer/hook/mug/no-tf/0", 0.5), scored("hook/hammer/hook/mug/no-tf/1", 1)
+    results.append([x, y])
     with open(results.cells_path, "a") as handle:
         handle.write('{"key": "z", "trunc')
-    assert ResultsDir(tmp_path, {"a": 1}).finished_keys() == {"x", "y"}
+    assert ResultsDir(tmp_path, {"a": 1}).finished_keys() == {x.key, y.key}
     assert results.cells_path.read_text().endswith("\n")
 
 

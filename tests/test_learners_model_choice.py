@@ -1,9 +1,10 @@
 """The model-choice report reads a grid's cells.jsonl and compares best-fit with the paper."""
 
-import json
+import dataclasses
 
 import numpy as np
 import pytest
+from cell_records import scored, write_cells
 
 from tooltransfer_env import geometry as geo
 from tooltransfer_env.benchmarks.grid import worker_cache
@@ -15,18 +16,19 @@ from tooltransfer_env.corrections.structure import fixed_point_centre_bound
 from tooltransfer_env.skills.plan import Plan
 
 
-def record(cell, learner, performance, **diagnostics):
-    return {
-        "key": f"{cell}/{learner}/0",
-        "learner": learner,
-        "seed": 0,
-        "within": True,
-        "replacement_tool": cell.split("/")[3],
-        "performance": performance,
-        "transform_error_mm": 12.0,
-        "transform_error_deg": 3.0,
-        "diagnostics": diagnostics,
-    }
+def record(cell, learner, performance, teacher="minimal-effort", tooltip=(), **diagnostics):
+    keyframes, worst, at = tooltip or (None, 0.0, 0.0)
+    return scored(
+        f"{cell}/{learner}/0",
+        performance,
+        diagnostics,
+        {"teacher": teacher},
+        transform_error_mm=12.0,
+        transform_error_deg=3.0,
+        tooltip_error_keyframes_mm=keyframes,
+        tooltip_error_max_mm=worst,
+        tooltip_error_max_at_s=at,
+    )
 
 
 @pytest.fixture
@@ -41,7 +43,7 @@ def results(tmp_path):
         record("sweep/hammer/sweep/mug", "no-tf", 0.0),
         record("hammer/hammer/hammer/mug", "linear", 0.5),  # best-fit missing: skipped
     ]
-    (tmp_path / "cells.jsonl").write_text("".join(json.dumps(line) + "\n" for line in lines))
+    write_cells(tmp_path, lines)
     return tmp_path
 
 
@@ -60,7 +62,7 @@ def test_counts_the_better_model_and_the_paper_figures(results, capsys):
 def test_a_bad_line_names_the_file_and_line(results):
     with (results / "cells.jsonl").open("a") as cells:
         cells.write("{not json\n")
-    with pytest.raises(ValueError, match=r"cells.jsonl:9: not a JSON line"):
+    with pytest.raises(ValueError, match=r"cells.jsonl line 9 is not a cell record: invalid JSON"):
         read_cells([results])
 
 
@@ -72,26 +74,21 @@ def test_a_short_cell_says_why_with_the_tooltip_and_the_centre_bound(tmp_path):
     )
     (tmp_path / "corrections").mkdir()
     matrix.corrections.save(tmp_path / "corrections" / "sweep_hammer_mug_seed0.npz")
-    unit = {"correction_task": "sweep", "source_tool": "hammer", "teacher": "paper"}
     failure = "every sample was degenerate: 0 of 3 rows turned by 10.0° or more"
     lines = [
-        {**record("sweep/hammer/sweep/mug", "linear", 0.3), **unit},
-        {**record("sweep/hammer/sweep/mug", "rotation", 0.0), **unit},
-        {
-            **record(
-                "sweep/hammer/sweep/mug",
-                "best-fit",
-                0.3,
-                model="linear",
-                models={"rotation": {"failure": failure}},
-            ),
-            **unit,
-            "tooltip_error_keyframes_mm": 6.0,
-            "tooltip_error_max_mm": 120.0,
-            "tooltip_error_max_at_s": 1.5,
-        },
+        record("sweep/hammer/sweep/mug", "linear", 0.3, "paper"),
+        record("sweep/hammer/sweep/mug", "rotation", 0.0, "paper"),
+        record(
+            "sweep/hammer/sweep/mug",
+            "best-fit",
+            0.3,
+            "paper",
+            (6.0, 120.0, 1.5),
+            model="linear",
+            models={"rotation": {"failure": failure}},
+        ),
     ]
-    (tmp_path / "cells.jsonl").write_text("".join(json.dumps(line) + "\n" for line in lines))
+    write_cells(tmp_path, lines)
     (cell,) = read_cells([tmp_path])
     rows = matrix.corrections.corrected_mask
     bound = fixed_point_centre_bound(
@@ -106,8 +103,11 @@ def test_a_short_cell_says_why_with_the_tooltip_and_the_centre_bound(tmp_path):
     assert f"| 6 / 120 (1.5) | {bound:.0f} |" in text
     assert "Why 1 of 1 cells fall short of 85 %:" in text
     # A cell that reached 85 % with both models has nothing to explain.
-    fine = [dict(line, performance=1.0) for line in lines]
-    (tmp_path / "cells.jsonl").write_text("".join(json.dumps(line) + "\n" for line in fine))
+    fine = [
+        dataclasses.replace(line, outcome=dataclasses.replace(line.outcome, performance=1.0))
+        for line in lines
+    ]
+    write_cells(tmp_path, fine)
     assert read_cells([tmp_path])[0].why == ""
 
 

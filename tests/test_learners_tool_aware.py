@@ -1,10 +1,10 @@
 """Learners that see the tools: the context form, the tool-aware baseline, and no leakage."""
 
 import dataclasses
-import json
 
 import numpy as np
 import pytest
+from cell_records import failed, scored, write_cells
 
 from tooltransfer_env import geometry as geo
 from tooltransfer_env import tools
@@ -270,22 +270,14 @@ def test_the_cell_table_pairs_the_learners_and_measures_the_chosen_point(tmp_pat
     distance to the demo task's true tooltip (TCP frame), and records it must skip."""
     tooltip = tools.get("mug").tooltip_in_tcp("hammer")[:3]
 
-    def record(learner, seed, performance, similar, point=None, **fields):
-        return {
-            "key": f"hammer/spatula/hook/mug/{learner}/{seed}",
-            "learner": learner,
-            "seed": seed,
-            "within": False,
-            "status": "ok",
-            "replacement_tool": "mug",
-            "correction_task": "hook",
-            "demo_task": "hammer",
-            "tooltip_similar": similar,
-            "performance": performance,
-            "transform_error_mm": 10.0 * (seed + 1),
-            "diagnostics": {} if point is None else {"chosen_point": list(point)},
-            **fields,
-        }
+    def record(learner, seed, performance, similar, point=None, demo="hammer"):
+        return scored(
+            f"{demo}/spatula/hook/mug/{learner}/{seed}",
+            performance,
+            {} if point is None else {"chosen_point": list(point)},
+            {"tooltip_similar": similar},
+            transform_error_mm=10.0 * (seed + 1),
+        )
 
     lines = [
         record("tool-aware", 0, 1.0, True, tooltip + np.array([0.0, 0.03, 0.04])),  # 50 mm
@@ -293,10 +285,10 @@ def test_the_cell_table_pairs_the_learners_and_measures_the_chosen_point(tmp_pat
         record("tool-aware", 1, 0.2, False, tooltip),
         record("rigid-offset", 1, 0.23, False),  # within ±0.05: neither better nor worse
         record("tool-aware", 2, 1.0, False, tooltip),  # no rigid-offset record: skipped
-        record("rigid-offset", 3, 1.0, False, status="failed"),
-        record("tool-aware", 4, 1.0, False, tooltip, within=True),
+        failed("hammer/spatula/hook/mug/rigid-offset/3"),
+        record("tool-aware", 4, 1.0, False, tooltip, demo="hook"),  # within-task: skipped
     ]
-    (tmp_path / "cells.jsonl").write_text("".join(json.dumps(line) + "\n" for line in lines))
+    write_cells(tmp_path, lines)
     cells = tool_aware_cells.paired_cells(tmp_path)
     assert len(cells) == 2
     text = tool_aware_cells.table(cells)

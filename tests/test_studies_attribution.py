@@ -1,19 +1,14 @@
 """The attribution study counts, per task, the learner cells that reached 85 % and who did it."""
 
 import pytest
+from cell_records import scored
 
 from tooltransfer_env.benchmarks.studies import attribution
 
 
 def _record(task, learner, performance, share, success):
-    return {
-        "demo_task": task,
-        "learner": learner,
-        "status": "ok",
-        "performance": performance,
-        "tool_contact_share": share,
-        "success": success,
-    }
+    key = f"{task}/hammer/{task}/mug/{learner}/0"
+    return scored(key, performance, tool_contact_share=share, success=success)
 
 
 def test_only_learner_cells_at_85_percent_count_and_the_tool_and_success_are_told_apart():

@@ -82,7 +82,7 @@ def test_a_worker_that_finished_a_unit_gets_one_sharing_its_executions_next(tmp_
         for t in ("hook", "sweep")
         for r in ("mug", "scrub-brush")
     ]
-    jobs = deque(UnitJob(u, DEFAULT_TEACHER, True, tmp_path / f"{u.name}.npz") for u in units)
+    jobs = deque(UnitJob(u, DEFAULT_TEACHER, True, tmp_path / u.matrix_file) for u in units)
     first = jobs[0]
     assert _take(jobs, None) is first  # nothing finished yet: queue order
     taken = _take(jobs, first)  # (sweep, mug) before (hook, scrub-brush): same source/replacement

@@ -46,6 +46,7 @@ from tooltransfer_env.benchmarks.grid.pipeline import (
     failed_records,
     run_unit,
 )
+from tooltransfer_env.benchmarks.grid.records import CellRecord
 from tooltransfer_env.corrections import CorrectionMatrix
 from tooltransfer_env.validation import check_choice
 
@@ -59,7 +60,7 @@ RAY_CONNECT_TIMEOUT = 10.0
 """Seconds to wait for the cluster at ``RAY_ADDRESS`` to accept a connection."""
 """A unit whose worker dies outside learner code runs at most this often."""
 
-Records = list[dict[str, Any]]
+Records = list[CellRecord]
 _PR_SET_PDEATHSIG = 1
 _PARENT_POLL_S = 1.0
 
@@ -350,8 +351,8 @@ def supervise(
                         attempt.guard_since = time.monotonic()
                     elif isinstance(event, Collected):  # the driver writes every file
                         event.matrix.save(attempt.job.corrections_path)
-                    elif isinstance(event, dict):
-                        attempt.saved.add(event["key"])
+                    elif isinstance(event, CellRecord):
+                        attempt.saved.add(event.key)
                         yield [event]
                     elif isinstance(event, _Raised):
                         reason = f"the unit's pipeline raised:\n{event.error}"

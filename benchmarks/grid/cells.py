@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass
 
+from tooltransfer_env.corrections.matrix import matrix_file_name
 from tooltransfer_env.validation import check_choice
 
 PROTOCOLS = ("within", "across", "all", "extended")
@@ -41,6 +42,13 @@ class Cell:
         """Whether the corrections came from the demonstrated task itself."""
         return self.demo_task == self.correction_task
 
+    @property
+    def matrix_file(self) -> str:
+        """File name of the correction matrix the cell's learner was fitted on."""
+        return matrix_file_name(
+            self.correction_task, self.source_tool, self.replacement_tool, self.seed
+        )
+
 
 @dataclass(frozen=True, order=True)
 class Unit:
@@ -54,9 +62,11 @@ class Unit:
     learners: tuple[str, ...]
 
     @property
-    def name(self) -> str:
-        """File-name-safe identifier of the unit's correction matrix."""
-        return f"{self.correction_task}_{self.source_tool}_{self.replacement_tool}_seed{self.seed}"
+    def matrix_file(self) -> str:
+        """File name of the unit's correction matrix."""
+        return matrix_file_name(
+            self.correction_task, self.source_tool, self.replacement_tool, self.seed
+        )
 
     def cells(self) -> list[Cell]:
         """Every cell this unit produces."""

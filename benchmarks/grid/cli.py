@@ -465,7 +465,7 @@ def _run(args: argparse.Namespace, config: dict[str, Any]) -> Path:
             unit,
             args.teacher,
             args.randomize,
-            results.corrections_path(unit.name),
+            results.corrections_path(unit.matrix_file),
             frozenset(finished),
             tuple(args.imports),
             videos={cell.key: videos[cell.key] for cell in unit.cells() if cell.key in videos},

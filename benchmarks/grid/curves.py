@@ -29,6 +29,7 @@ import numpy as np
 
 from tooltransfer_env.benchmarks.grid import intervals
 from tooltransfer_env.benchmarks.grid.intervals import Interval, bootstrap_mean
+from tooltransfer_env.benchmarks.grid.records import CellRecord
 from tooltransfer_env.benchmarks.grid.storage import read_run, unique_cells
 from tooltransfer_env.provenance import header
 from tooltransfer_env.tasks.base import SUCCESS_THRESHOLD
@@ -41,7 +42,7 @@ MEASURES = {
     "transform_error_deg": "transform error (°)",
     "tooltip_error_keyframes_mm": "tooltip error at corrected keyframes (mm)",
 }
-"""What the curves show, by record field."""
+"""What the curves show, by field of the records' :class:`~.records.Outcome`."""
 PROTOCOLS = {True: "within-task", False: "across-task"}
 
 
@@ -50,11 +51,10 @@ def level_directory(out: Path, axis: str, level: float) -> Path:
     return Path(out) / f"{axis}={level:g}"
 
 
-def _value(record: dict[str, Any], measure: str) -> float | None:
-    if record.get("status") != "ok":
+def _value(record: CellRecord, measure: str) -> float | None:
+    if record.outcome is None:
         return 0.0 if measure == "performance" else None
-    value = record.get(measure)
-    return None if value is None else float(value)
+    return getattr(record.outcome, measure)
 
 
 def _interval(values: list[float], seeds: list[int]) -> Interval | None:
@@ -65,13 +65,13 @@ def _interval(values: list[float], seeds: list[int]) -> Interval | None:
 
 
 def measure_interval(
-    records: Sequence[dict[str, Any]], learner: str, within: bool, measure: str
+    records: Sequence[CellRecord], learner: str, within: bool, measure: str
 ) -> Interval | None:
     """Mean of ``measure`` over a learner's cells of one protocol, interval over seeds."""
     pairs = [
-        (value, r["seed"])
-        for r in sorted(records, key=lambda r: r["key"])
-        if r["learner"] == learner and r["within"] == within
+        (value, r.cell.seed)
+        for r in sorted(records, key=lambda r: r.key)
+        if r.cell.learner == learner and r.within == within
         for value in [_value(r, measure)]
         if value is not None
     ]
@@ -79,7 +79,7 @@ def measure_interval(
 
 
 def paired_difference(
-    records: Sequence[dict[str, Any]],
+    records: Sequence[CellRecord],
     learner: str,
     reference: str,
     within: bool,
@@ -91,11 +91,11 @@ def paired_difference(
     a cell either learner lacks is left out.  The interval resamples ``"seeds"`` (each with
     all its cells) or, for a single seed, ``"cells"``.
     """
-    by_cell: dict[tuple, dict[str, dict[str, Any]]] = defaultdict(dict)
+    by_cell: dict[tuple, dict[str, CellRecord]] = defaultdict(dict)
     for r in records:
-        if r["within"] == within:
-            cell = (r["demo_task"], r["source_tool"], r["correction_task"])
-            by_cell[(*cell, r["replacement_tool"], r["seed"])][r["learner"]] = r
+        if r.within == within:
+            cell = (r.cell.demo_task, r.cell.source_tool, r.cell.correction_task)
+            by_cell[(*cell, r.cell.replacement_tool, r.cell.seed)][r.cell.learner] = r
     pairs = [
         (
             _value(both[learner], "performance") - _value(both[reference], "performance"),
@@ -115,7 +115,7 @@ class Curves:
     levels: tuple[float, ...]
     learners: tuple[str, ...]
     reference: str
-    records: dict[float, list[dict[str, Any]]]
+    records: dict[float, list[CellRecord]]
     config: dict[str, Any]
     """The first level's configuration (every level's holds the same versions and commit)."""
 
@@ -136,7 +136,7 @@ class Curves:
         return None
 
 
-def read_records(directory: Path) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+def read_records(directory: Path) -> tuple[dict[str, Any], list[CellRecord]]:
     """A finished level's configuration and records (first of each cell key, sorted by key)."""
     config, records = read_run(directory)
     return config, unique_cells(records)[0]
@@ -147,7 +147,7 @@ def load_curves(out: Path, axis: str, levels: Sequence[float], reference: str) -
     runs = {level: read_records(level_directory(out, axis, level)) for level in levels}
     records = {level: run[1] for level, run in runs.items()}
     config = runs[levels[0]][0]
-    found = {r["learner"] for rs in records.values() for r in rs}
+    found = {r.cell.learner for rs in records.values() for r in rs}
     learners = tuple(name for name in config["learners"] if name in found)  # the run's order
     return Curves(axis, tuple(levels), learners, reference, records, config)
 

@@ -45,9 +45,10 @@ from tooltransfer_env import tools
 from tooltransfer_env.baselines import GroundTruthTransform, load_learner
 from tooltransfer_env.benchmarks.grid import worker_cache
 from tooltransfer_env.benchmarks.grid.cells import Cell, Unit
+from tooltransfer_env.benchmarks.grid.records import CellRecord, CellSetup, Diagnostics, Outcome
 from tooltransfer_env.corrections import CorrectionMatrix
 from tooltransfer_env.corrections.oracle import CorrectionOracle
-from tooltransfer_env.corrections.structure import structure_columns
+from tooltransfer_env.corrections.structure import correction_structure
 from tooltransfer_env.envs.video import FrameRecorder
 from tooltransfer_env.learners import TransferContext, takes_context, to_jsonable
 from tooltransfer_env.learners.observe import transfer_context
@@ -164,25 +165,24 @@ def tooltip_error(
     return TooltipError(at_keyframes, float(distance[worst]), float(plan.times[worst]))
 
 
-def _diagnostics(transform: Any) -> Any:
-    """A transform's diagnostics as JSON-ready data (a user's transform may have none)."""
+def _diagnostics(transform: Any) -> Diagnostics:
+    """A transform's diagnostics as a JSON object (a user's transform may have none).
+
+    Diagnostics that are not JSON are kept as their ``repr`` under ``"unserializable"``, and
+    JSON that is not an object under ``"value"``.
+    """
     diagnostics = to_jsonable(getattr(transform, "diagnostics", {}))
     try:
         json.dumps(diagnostics, allow_nan=False)
     except (TypeError, ValueError):
-        return {"unserializable": repr(diagnostics)[:500]}
-    return diagnostics
+        return Diagnostics({"unserializable": repr(diagnostics)[:500]})
+    return Diagnostics(diagnostics if isinstance(diagnostics, dict) else {"value": diagnostics})
 
 
-def _record(cell: Cell, **fields: Any) -> dict[str, Any]:
-    base = {"key": cell.key, **vars(cell), "within": cell.within}
-    return to_jsonable({**base, **fields})
-
-
-def failed_records(job: UnitJob, keys: Iterable[str], reason: str) -> list[dict[str, Any]]:
+def failed_records(job: UnitJob, keys: Iterable[str], reason: str) -> list[CellRecord]:
     """Failed records of the unit's cells named by ``keys`` (made where a worker was lost)."""
     cells = {cell.key: cell for cell in job.unit.cells()}
-    return [_record(cells[key], status="failed", error=reason) for key in keys]
+    return [CellRecord(cells[key], error=reason) for key in keys]
 
 
 @dataclass(frozen=True)
@@ -211,7 +211,7 @@ class Collected:
     matrix: CorrectionMatrix
 
 
-Event = Guard | Collected | dict[str, Any]
+Event = Guard | Collected | CellRecord
 """What a unit yields: guards around learner code, its new correction matrix, and one record
 per finished cell."""
 
@@ -351,7 +351,7 @@ def _run_unit(job: UnitJob) -> Iterator[Event]:
     matrix, corrections_s = yield from collect_corrections(job, tuple(c.key for c in cells))
     if job.corrections is None:
         yield Collected(matrix)
-    structure = structure_columns(matrix)
+    structure = correction_structure(matrix)
     # Rows whose teacher pose the arm could not reach (None: a matrix saved without the flag).
     unreachable = None if matrix.reachable is None else int((~matrix.reachable).sum())
     view = learner_view(matrix, job.learner_inputs)
@@ -379,25 +379,25 @@ def _run_unit(job: UnitJob) -> Iterator[Event]:
                 fit = _Fit(GroundTruthTransform(true_offset, "demo task").fit(matrix), 0.0, None)
             else:
                 fit = task_fits[cell.learner]
-            common = {
-                "teacher": job.teacher,
-                "learner_inputs": job.learner_inputs,
-                "tooltip_similar": similar,
-                "fit_s": fit.seconds,
-                "corrections_s": corrections_s,
-                "corrections_total": len(matrix),
-                "corrections_unreachable": unreachable,
-                **structure,
-            }
+            setup = CellSetup(
+                teacher=job.teacher,
+                tooltip_similar=bool(similar),
+                fit_s=fit.seconds,
+                corrections_s=corrections_s,
+                learner_inputs=job.learner_inputs,
+                corrections_total=len(matrix),
+                corrections_unreachable=unreachable,
+                structure=structure,
+            )
             if fit.error is not None:
-                yield _record(cell, status="failed", error=fit.error, **common)
+                yield CellRecord(cell, error=fit.error, setup=setup)
                 continue
             start = time.perf_counter()
             yield Guard((cell.key,), f"apply() of learner {cell.learner!r}")
             applied, error = _apply(fit.transform, plan.poses.copy(), cell.learner)
             yield RETURNED
             if applied is None:
-                yield _record(cell, status="failed", error=error, **common)
+                yield CellRecord(cell, error=error, setup=setup)
                 continue
             transformed = plan.with_poses(applied)
             video = job.videos.get(cell.key)
@@ -407,7 +407,6 @@ def _run_unit(job: UnitJob) -> Iterator[Event]:
                 )
             else:
                 result = _recorded_execution(job, demo_task, transformed, video)
-                common["video"] = str(video)
             mm, deg = transform_error(applied, plan, true_offset)
             tooltip = tooltip_error(
                 applied,
@@ -415,14 +414,12 @@ def _run_unit(job: UnitJob) -> Iterator[Event]:
                 tools.get(unit.source_tool).tooltip_in_tcp(demo_task),
                 tools.get(unit.replacement_tool).tooltip_in_tcp(demo_task),
             )
-            yield _record(
-                cell,
-                status="ok",
-                score=result.score,
-                performance=result.performance,
-                success=result.success,
-                steps=result.steps,
-                tool_contact_share=result.extras.get("tool_contact_share"),
+            share = result.extras.get("tool_contact_share")
+            outcome = Outcome(
+                score=float(result.score),
+                performance=float(result.performance),
+                success=bool(result.success),
+                steps=int(result.steps),
                 diagnostics=_diagnostics(fit.transform),
                 transform_error_mm=mm,
                 transform_error_deg=deg,
@@ -430,5 +427,8 @@ def _run_unit(job: UnitJob) -> Iterator[Event]:
                 tooltip_error_max_mm=tooltip.max_mm,
                 tooltip_error_max_at_s=tooltip.max_at_s,
                 execute_s=time.perf_counter() - start,
-                **common,
+                tool_contact_share=None if share is None else float(share),
+            )
+            yield CellRecord(
+                cell, setup=setup, outcome=outcome, video=None if video is None else str(video)
             )

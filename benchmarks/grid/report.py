@@ -24,6 +24,7 @@ from tooltransfer_env.benchmarks.grid import intervals
 from tooltransfer_env.benchmarks.grid import paper as figures
 from tooltransfer_env.benchmarks.grid.curves import DEFAULT_REFERENCE, paired_difference
 from tooltransfer_env.benchmarks.grid.intervals import Interval, bootstrap_mean
+from tooltransfer_env.benchmarks.grid.records import CellRecord
 from tooltransfer_env.benchmarks.grid.storage import unique_cells
 from tooltransfer_env.provenance import header
 from tooltransfer_env.tools.families import Member, family_of
@@ -32,34 +33,36 @@ UNREACHABLE_SHARE = 0.5
 """A cell whose corrections are unreachable in more than this share of rows is flagged."""
 
 SUBSETS = {
-    "within": ("Fig. 10a: within-task", lambda r: r["within"]),
-    "across": ("Fig. 10b: across-task", lambda r: not r["within"]),
+    "within": ("Fig. 10a: within-task", lambda r: r.within),
+    "across": ("Fig. 10b: across-task", lambda r: not r.within),
     "similar": (
         "Fig. 10c: across-task, tooltip-similar subset",
-        lambda r: not r["within"] and bool(r.get("tooltip_similar")),
+        lambda r: not r.within and r.setup is not None and r.setup.tooltip_similar,
     ),
 }
 """Report subsets: title and record filter."""
 
 
-def mostly_unreachable(record: dict[str, Any]) -> bool:
+def mostly_unreachable(record: CellRecord) -> bool:
     """Whether more than :data:`UNREACHABLE_SHARE` of a cell's corrections were out of reach."""
-    unreachable, total = record.get("corrections_unreachable"), record.get("corrections_total")
+    if record.setup is None:
+        return False
+    unreachable, total = record.setup.corrections_unreachable, record.setup.corrections_total
     return bool(unreachable is not None and total and unreachable > UNREACHABLE_SHARE * total)
 
 
-def performance(record: dict[str, Any]) -> float:
+def performance(record: CellRecord) -> float:
     """A record's normalized performance; a failed cell counts as 0."""
-    return float(record["performance"]) if record.get("status") == "ok" else 0.0
+    return 0.0 if record.outcome is None else record.outcome.performance
 
 
 def _ordered(values: Sequence[str], preferred: Sequence[str]) -> list[str]:
     return [v for v in preferred if v in values] + sorted(set(values) - set(preferred))
 
 
-def generated(record: dict[str, Any]) -> bool:
+def generated(record: CellRecord) -> bool:
     """Whether the record's replacement tool is a generated family member (extended protocol)."""
-    return Member.parse(record["replacement_tool"]) is not None
+    return Member.parse(record.cell.replacement_tool) is not None
 
 
 def interval(values: Sequence[float], clusters: Sequence[str] | None = None) -> Interval:
@@ -67,27 +70,27 @@ def interval(values: Sequence[float], clusters: Sequence[str] | None = None) -> 
     return bootstrap_mean(values, np.random.default_rng(intervals.SEED), clusters)
 
 
-def interval_table(records: list[dict[str, Any]], subset: str) -> dict[str, dict[str, Interval]]:
+def interval_table(records: list[CellRecord], subset: str) -> dict[str, dict[str, Interval]]:
     """``{replacement: {learner: Interval}}`` over a subset's records, resampling cells."""
     keep = SUBSETS[subset][1]
     groups: dict[tuple[str, str], list[float]] = defaultdict(list)
     for record in unique_cells(records)[0]:
         if keep(record):
-            groups[(record["replacement_tool"], record["learner"])].append(performance(record))
+            groups[(record.cell.replacement_tool, record.cell.learner)].append(performance(record))
     table: dict[str, dict[str, Interval]] = defaultdict(dict)
     for (tool, learner), values in groups.items():
         table[tool][learner] = interval(values)
     return table
 
 
-def family_table(records: list[dict[str, Any]], within: bool) -> dict[str, dict[str, Interval]]:
+def family_table(records: list[CellRecord], within: bool) -> dict[str, dict[str, Interval]]:
     """``{family or "all": {learner: Interval}}`` over generated tools, resampling the tools."""
     groups: dict[tuple[str, str], list[tuple[float, str]]] = defaultdict(list)
     for record in unique_cells(records)[0]:
-        if generated(record) and record["within"] == within:
-            tool = record["replacement_tool"]
+        if generated(record) and record.within == within:
+            tool = record.cell.replacement_tool
             for family in (family_of(tool), "all"):
-                groups[(family, record["learner"])].append((performance(record), tool))
+                groups[(family, record.cell.learner)].append((performance(record), tool))
     table: dict[str, dict[str, Interval]] = defaultdict(dict)
     for (family, learner), pairs in groups.items():
         values, tools = zip(*pairs, strict=True)
@@ -95,26 +98,26 @@ def family_table(records: list[dict[str, Any]], within: bool) -> dict[str, dict[
     return table
 
 
-def mean_table(records: list[dict[str, Any]], subset: str) -> dict[str, dict[str, tuple]]:
+def mean_table(records: list[CellRecord], subset: str) -> dict[str, dict[str, tuple]]:
     """``{replacement: {learner: (mean, n)}}`` over the records of a subset."""
     keep = SUBSETS[subset][1]
     records, _ = unique_cells(records)
     groups: dict[tuple[str, str], list[float]] = defaultdict(list)
     for record in records:
         if keep(record):
-            groups[(record["replacement_tool"], record["learner"])].append(performance(record))
+            groups[(record.cell.replacement_tool, record.cell.learner)].append(performance(record))
     table: dict[str, dict[str, tuple]] = defaultdict(dict)
     for (tool, learner), values in groups.items():
         table[tool][learner] = (float(np.mean(values)), len(values))
     return table
 
 
-def threshold_shares(records: list[dict[str, Any]]) -> dict[str, list[float]]:
+def threshold_shares(records: list[CellRecord]) -> dict[str, list[float]]:
     """Per learner, the share of within-task cells at or above each threshold (Fig. 8)."""
     by_learner: dict[str, list[float]] = defaultdict(list)
     for record in unique_cells(records)[0]:
-        if record["within"]:
-            by_learner[record["learner"]].append(performance(record))
+        if record.within:
+            by_learner[record.cell.learner].append(performance(record))
     return {
         learner: [float(np.mean(np.asarray(v) >= t - 1e-9)) for t in figures.THRESHOLDS]
         for learner, v in by_learner.items()
@@ -125,15 +128,15 @@ def _fmt(value: float | None) -> str:
     return "–" if value is None else f"{value:.3f}"
 
 
-def extended_markdown(records: list[dict[str, Any]]) -> list[str]:
+def extended_markdown(records: list[CellRecord]) -> list[str]:
     """The extended protocol's section: per family and learner, mean and interval."""
     chosen = [r for r in records if generated(r)]
     if not chosen:
         return []
-    learners = _ordered({r["learner"] for r in chosen}, [*figures.LEARNERS, "rigid-offset"])
+    learners = _ordered({r.cell.learner for r in chosen}, [*figures.LEARNERS, "rigid-offset"])
     tools_of: dict[str, set[str]] = defaultdict(set)
     for record in chosen:
-        tools_of[family_of(record["replacement_tool"])].add(record["replacement_tool"])
+        tools_of[family_of(record.cell.replacement_tool)].add(record.cell.replacement_tool)
     lines = [
         "## Extended protocol: built-in sources to generated tools",
         "",
@@ -164,11 +167,11 @@ def extended_markdown(records: list[dict[str, Any]]) -> list[str]:
     return lines
 
 
-def paired_lines(records: list[dict[str, Any]], reference: str) -> list[str]:
+def paired_lines(records: list[CellRecord], reference: str) -> list[str]:
     """Each learner's mean per-cell difference from ``reference``, interval over seeds."""
-    if reference not in {r["learner"] for r in records}:
+    if reference not in {r.cell.learner for r in records}:
         return []
-    learners = _ordered({r["learner"] for r in records}, [*figures.LEARNERS, "rigid-offset"])
+    learners = _ordered({r.cell.learner for r in records}, [*figures.LEARNERS, "rigid-offset"])
     lines = [
         f"## Paired difference from {reference}",
         "",
@@ -178,7 +181,7 @@ def paired_lines(records: list[dict[str, Any]], reference: str) -> list[str]:
         "| Learner | within-task | across-task |",
         "|---|---|---|",
     ]
-    seeds = {r["seed"] for r in records}
+    seeds = {r.cell.seed for r in records}
     for learner in learners:
         if learner == reference:
             continue
@@ -192,7 +195,7 @@ def paired_lines(records: list[dict[str, Any]], reference: str) -> list[str]:
 
 
 def markdown_report(
-    records: list[dict[str, Any]],
+    records: list[CellRecord],
     title: str = "Benchmark report",
     config: dict[str, Any] | None = None,
     reference: str = DEFAULT_REFERENCE,
@@ -205,10 +208,10 @@ def markdown_report(
     """
     records, duplicates = unique_cells(records)
     extended = extended_markdown(records)
-    failed = [r for r in records if r.get("status") != "ok"]
+    failed = [r for r in records if not r.ok]
     builtin = [r for r in records if not generated(r)]
-    learners = _ordered({r["learner"] for r in records}, [*figures.LEARNERS, "rigid-offset"])
-    tools = _ordered({r["replacement_tool"] for r in builtin}, list(figures.TOOLS))
+    learners = _ordered({r.cell.learner for r in records}, [*figures.LEARNERS, "rigid-offset"])
+    tools = _ordered({r.cell.replacement_tool for r in builtin}, list(figures.TOOLS))
     lines = [
         f"# {title}",
         "",
@@ -220,10 +223,11 @@ def markdown_report(
         "normalized to 0..1.",
         "",
     ]
-    teachers = sorted({str(r["teacher"]) for r in records if r.get("teacher")})
+    setups = [r.setup for r in records if r.setup is not None]
+    teachers = sorted({setup.teacher for setup in setups if setup.teacher})
     if teachers:
         lines += [f"Corrections by the teacher {', '.join(f'`{t}`' for t in teachers)}.", ""]
-    levels = sorted({str(r["learner_inputs"]) for r in records if r.get("learner_inputs")})
+    levels = sorted({setup.learner_inputs for setup in setups if setup.learner_inputs})
     if levels:
         lines += [
             f"Learners saw the corrections at input level {', '.join(f'`{v}`' for v in levels)} "
@@ -274,7 +278,7 @@ def markdown_report(
     lines += extended
     if failed:
         lines += [f"## Failed cells ({len(failed)})", ""]
-        lines += [f"- `{r['key']}`: {r.get('error', '')}" for r in failed]
+        lines += [f"- `{r.key}`: {r.error}" for r in failed]
         lines.append("")
     unreachable = [r for r in records if mostly_unreachable(r)]
     if unreachable:
@@ -286,13 +290,14 @@ def markdown_report(
             "",
         ]
         lines += [
-            f"- `{r['key']}`: {r['corrections_unreachable']} of {r['corrections_total']} "
+            f"- `{r.key}`: {r.setup.corrections_unreachable} of {r.setup.corrections_total} "
             "unreachable"
             for r in unreachable
+            if r.setup is not None
         ]
         lines.append("")
-    errors = [r for r in records if r.get("transform_error_mm") is not None]
-    if errors:
+    scored = [r for r in records if r.outcome is not None]
+    if scored:
         lines += ["## Learned vs true transform error (median over cells)", ""]
         lines += [
             "| Learner | within mm | within ° | across mm | across ° |",
@@ -301,9 +306,11 @@ def markdown_report(
         for learner in learners:
             row = []
             for within in (True, False):
-                chosen = [r for r in errors if r["learner"] == learner and r["within"] == within]
-                mm = np.median([r["transform_error_mm"] for r in chosen]) if chosen else None
-                deg = np.median([r["transform_error_deg"] for r in chosen]) if chosen else None
+                chosen = [
+                    r.outcome for r in scored if r.cell.learner == learner and r.within == within
+                ]
+                mm = np.median([o.transform_error_mm for o in chosen]) if chosen else None
+                deg = np.median([o.transform_error_deg for o in chosen]) if chosen else None
                 row += [_fmt(mm), _fmt(deg)]
             lines.append(f"| {learner} | " + " | ".join(row) + " |")
         lines.append("")
@@ -325,9 +332,7 @@ PROVENANCE_COLUMNS = ("tooltransfer_env", "mujoco", "numpy", "commit")
 """Columns that close every row of ``report.csv`` when the run's configuration is known."""
 
 
-def write_csv(
-    records: list[dict[str, Any]], path: Path, config: dict[str, Any] | None = None
-) -> None:
+def write_csv(records: list[CellRecord], path: Path, config: dict[str, Any] | None = None) -> None:
     """Mean tables in long form: subset, replacement (or family), learner, mean, interval, n.
 
     The extended protocol's rows have subset ``extended-within`` / ``extended-across`` and a
@@ -366,7 +371,7 @@ def write_csv(
                     )
 
 
-def plot_family_distributions(records: list[dict[str, Any]], path: Path) -> None:
+def plot_family_distributions(records: list[CellRecord], path: Path) -> None:
     """Extended protocol: per family, each learner's performance over the generated tools.
 
     One box per learner (cells), with each tool's mean as a dot: the spread within a family.
@@ -377,8 +382,8 @@ def plot_family_distributions(records: list[dict[str, Any]], path: Path) -> None
     import matplotlib.pyplot as plt
 
     chosen = [r for r in records if generated(r)]
-    learners = _ordered({r["learner"] for r in chosen}, [*figures.LEARNERS, "rigid-offset"])
-    family_names = sorted({family_of(r["replacement_tool"]) for r in chosen})
+    learners = _ordered({r.cell.learner for r in chosen}, [*figures.LEARNERS, "rigid-offset"])
+    family_names = sorted({family_of(r.cell.replacement_tool) for r in chosen})
     figure, axes = plt.subplots(
         2, len(family_names), figsize=(3.6 * len(family_names), 6.4), squeeze=False
     )
@@ -387,15 +392,15 @@ def plot_family_distributions(records: list[dict[str, Any]], path: Path) -> None
             cells = [
                 r
                 for r in chosen
-                if r["within"] == within and family_of(r["replacement_tool"]) == family
+                if r.within == within and family_of(r.cell.replacement_tool) == family
             ]
-            data = [[performance(r) for r in cells if r["learner"] == lr] for lr in learners]
+            data = [[performance(r) for r in cells if r.cell.learner == lr] for lr in learners]
             ax.boxplot(data, widths=0.6)
             for position, learner in enumerate(learners, start=1):
                 per_tool: dict[str, list[float]] = defaultdict(list)
                 for r in cells:
-                    if r["learner"] == learner:
-                        per_tool[r["replacement_tool"]].append(performance(r))
+                    if r.cell.learner == learner:
+                        per_tool[r.cell.replacement_tool].append(performance(r))
                 means = [np.mean(v) for v in per_tool.values()]
                 ax.plot([position] * len(means), means, "o", ms=4, alpha=0.7, color="C1")
             ax.set_xticks(range(1, len(learners) + 1), learners, rotation=45, fontsize=7)
@@ -408,16 +413,16 @@ def plot_family_distributions(records: list[dict[str, Any]], path: Path) -> None
     plt.close(figure)
 
 
-def plot_distributions(records: list[dict[str, Any]], path: Path, within: bool) -> None:
+def plot_distributions(records: list[CellRecord], path: Path, within: bool) -> None:
     """Per replacement tool, each learner's performance distribution (like Figs. 7 and 9)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    chosen = [r for r in records if r["within"] == within]
-    learners = _ordered({r["learner"] for r in chosen}, [*figures.LEARNERS, "rigid-offset"])
-    tools = _ordered({r["replacement_tool"] for r in chosen}, list(figures.TOOLS))
+    chosen = [r for r in records if r.within == within]
+    learners = _ordered({r.cell.learner for r in chosen}, [*figures.LEARNERS, "rigid-offset"])
+    tools = _ordered({r.cell.replacement_tool for r in chosen}, list(figures.TOOLS))
     figure, axes = plt.subplots(
         1, max(len(tools), 1), figsize=(5 * max(len(tools), 1), 3.6), squeeze=False
     )
@@ -427,7 +432,7 @@ def plot_distributions(records: list[dict[str, Any]], path: Path, within: bool) 
             [
                 performance(r)
                 for r in chosen
-                if r["replacement_tool"] == tool and r["learner"] == learner
+                if r.cell.replacement_tool == tool and r.cell.learner == learner
             ]
             for learner in learners
         ]
@@ -441,22 +446,22 @@ def plot_distributions(records: list[dict[str, Any]], path: Path, within: bool) 
     plt.close(figure)
 
 
-def plot_transform_error(records: list[dict[str, Any]], path: Path) -> None:
+def plot_transform_error(records: list[CellRecord], path: Path) -> None:
     """Learned-vs-true transform error (translation vs rotation) per learner."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    chosen = [r for r in records if r.get("transform_error_mm") is not None]
-    learners = _ordered({r["learner"] for r in chosen}, [*figures.LEARNERS, "rigid-offset"])
+    chosen = [r for r in records if r.outcome is not None]
+    learners = _ordered({r.cell.learner for r in chosen}, [*figures.LEARNERS, "rigid-offset"])
     figure, axes = plt.subplots(1, 2, figsize=(10, 3.8))
     for ax, within in zip(axes, (True, False), strict=True):
         for learner in learners:
             points = [
-                (r["transform_error_mm"], r["transform_error_deg"])
+                (r.outcome.transform_error_mm, r.outcome.transform_error_deg)
                 for r in chosen
-                if r["learner"] == learner and r["within"] == within
+                if r.cell.learner == learner and r.within == within
             ]
             if points:
                 mm, deg = np.asarray(points).T
@@ -473,7 +478,7 @@ def plot_transform_error(records: list[dict[str, Any]], path: Path) -> None:
 
 
 def write_report(
-    records: list[dict[str, Any]],
+    records: list[CellRecord],
     directory: Path,
     config: dict[str, Any] | None = None,
     reference: str = DEFAULT_REFERENCE,
@@ -490,10 +495,10 @@ def write_report(
     write_csv(records, directory / "report.csv", config)
     builtin = [r for r in records if not generated(r)]
     for within, name in ((True, "within_distribution.png"), (False, "across_distribution.png")):
-        if any(r["within"] == within for r in builtin):
+        if any(r.within == within for r in builtin):
             plot_distributions(builtin, directory / name, within)
     if len(builtin) < len(records):
         plot_family_distributions(records, directory / "family_distribution.png")
-    if any(r.get("transform_error_mm") is not None for r in records):
+    if any(r.ok for r in records):
         plot_transform_error(records, directory / "transform_error.png")
     return markdown

@@ -13,11 +13,12 @@ from __future__ import annotations
 import contextlib
 import fcntl
 import json
-import math
 import os
 from collections.abc import Iterable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
+
+from tooltransfer_env.benchmarks.grid.records import CellRecord, json_error
 
 CONFIG_FILE = "config.json"
 CELLS_FILE = "cells.jsonl"
@@ -97,9 +98,9 @@ class ResultsDir:
         """The JSON-lines file of finished cells."""
         return self.path / CELLS_FILE
 
-    def corrections_path(self, unit_name: str) -> Path:
-        """Where the correction matrix of a unit is saved."""
-        return corrections_file(self.path, unit_name)
+    def corrections_path(self, matrix_file: str) -> Path:
+        """Where the correction matrix named ``matrix_file`` is saved (``Unit.matrix_file``)."""
+        return corrections_file(self.path, matrix_file)
 
     def _check_config(self) -> None:
         config_path = self.path / CONFIG_FILE
@@ -108,7 +109,7 @@ class ResultsDir:
                 stored = json.loads(config_path.read_bytes().decode("utf-8"))
             except (UnicodeDecodeError, json.JSONDecodeError) as error:
                 raise ValueError(
-                    f"{config_path} is corrupt ({_where(error)}); delete the directory "
+                    f"{config_path} is corrupt ({json_error(error)}); delete the directory "
                     "or use another --out"
                 ) from error
             if not isinstance(stored, dict):
@@ -140,35 +141,17 @@ class ResultsDir:
                 handle.flush()
                 os.fsync(handle.fileno())
 
-    def records(self) -> list[dict[str, Any]]:
-        """Every finished cell's record, in file order.
-
-        Raises:
-            ValueError: a line that is not a cell record (not UTF-8, not JSON, no key, a
-                performance that is not a number); the message names file and line.
-        """
-        if not self.cells_path.exists():
-            return []
-        records = []
-        for number, line in enumerate(self.cells_path.read_bytes().splitlines(), start=1):
-            if not line.strip():
-                continue
-            try:
-                records.append(_parse_record(line))
-            except ValueError as error:
-                raise ValueError(
-                    f"{self.cells_path} line {number} is not a cell record: {error}; fix or "
-                    "delete that line (a rerun then runs the cell again)"
-                ) from error
-        return records
+    def records(self) -> list[CellRecord]:
+        """Every finished cell's record, in file order (see :func:`read_cells`)."""
+        return read_cells(self.path)
 
     def finished_keys(self) -> set[str]:
         """Keys of the cells already in ``cells.jsonl``."""
-        return {record["key"] for record in self.records()}
+        return {record.key for record in self.records()}
 
-    def append(self, records: Iterable[dict[str, Any]]) -> None:
+    def append(self, records: Iterable[CellRecord]) -> None:
         """Append records as JSON lines, flushed and fsynced before returning."""
-        lines = "".join(json.dumps(record, sort_keys=True) + "\n" for record in records)
+        lines = "".join(record.to_json() + "\n" for record in records)
         if not lines:
             return
         with open(self.cells_path, "a", encoding="utf-8") as handle:
@@ -177,47 +160,47 @@ class ResultsDir:
             os.fsync(handle.fileno())
 
 
-def corrections_file(directory: str | os.PathLike[str], unit_name: str) -> Path:
-    """Where a grid with ``--out directory`` saves the correction matrix of a unit."""
-    return Path(directory) / CORRECTIONS_DIR / f"{unit_name}.npz"
+def corrections_file(directory: str | os.PathLike[str], matrix_file: str) -> Path:
+    """Where a grid with ``--out directory`` saves the correction matrix named ``matrix_file``."""
+    return Path(directory) / CORRECTIONS_DIR / matrix_file
 
 
-def _where(error: ValueError) -> str:
-    if isinstance(error, json.JSONDecodeError):
-        return f"invalid JSON at line {error.lineno} column {error.colno}: {error.msg}"
-    if isinstance(error, UnicodeDecodeError):
-        return f"invalid UTF-8 at byte {error.start}"
-    return str(error)
+def read_cells(directory: str | os.PathLike[str]) -> list[CellRecord]:
+    """The records in ``directory``'s ``cells.jsonl``, in file order (none if it is missing).
+
+    Raises:
+        ValueError: a line that is not a cell record (not UTF-8, not JSON, a field missing,
+            unknown or of the wrong type); the message names file and line.
+    """
+    path = Path(directory) / CELLS_FILE
+    if not path.exists():
+        return []
+    records = []
+    for number, line in enumerate(path.read_bytes().splitlines(), start=1):
+        if not line.strip():
+            continue
+        try:
+            records.append(CellRecord.from_json(line))
+        except ValueError as error:
+            raise ValueError(
+                f"{path} line {number} is not a cell record: {error}; fix or delete that line "
+                "(a rerun then runs the cell again)"
+            ) from error
+    return records
 
 
-def _parse_record(line: bytes) -> dict[str, Any]:
-    """One ``cells.jsonl`` line as a record; ``ValueError`` says what is wrong with it."""
-    try:
-        record = json.loads(line.decode("utf-8"))
-    except (UnicodeDecodeError, json.JSONDecodeError) as error:
-        raise ValueError(_where(error)) from error
-    if not isinstance(record, dict) or not isinstance(record.get("key"), str):
-        raise ValueError("not a JSON object with a string 'key'")
-    if "performance" in record:
-        value = record["performance"]
-        number = isinstance(value, (int, float)) and not isinstance(value, bool)
-        if not number or not math.isfinite(value):
-            raise ValueError(f"performance must be a finite number; got {value!r}")
-    return record
-
-
-def unique_cells(records: Sequence[dict[str, Any]]) -> tuple[list[dict[str, Any]], int]:
+def unique_cells(records: Sequence[CellRecord]) -> tuple[list[CellRecord], int]:
     """The first record of each cell key, sorted by key, and how many duplicates were dropped.
 
     Sorted, so that every table and interval is the same whatever order the cells finished in.
     """
-    first: dict[str, dict[str, Any]] = {}
+    first: dict[str, CellRecord] = {}
     for record in records:
-        first.setdefault(record["key"], record)
-    return sorted(first.values(), key=lambda r: r["key"]), len(records) - len(first)
+        first.setdefault(record.key, record)
+    return sorted(first.values(), key=lambda r: r.key), len(records) - len(first)
 
 
-def read_run(path: str | os.PathLike[str]) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+def read_run(path: str | os.PathLike[str]) -> tuple[dict[str, Any], list[CellRecord]]:
     """A finished run's configuration and its records, in file order (see :func:`unique_cells`).
 
     Raises:

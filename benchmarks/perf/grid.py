@@ -26,7 +26,6 @@ from __future__ import annotations
 
 import contextlib
 import io
-import json
 import resource
 import tempfile
 import time
@@ -38,6 +37,8 @@ import numpy as np
 
 from tooltransfer_env.benchmarks.grid import cli as grid
 from tooltransfer_env.benchmarks.grid import pipeline, worker_cache
+from tooltransfer_env.benchmarks.grid.records import CellRecord
+from tooltransfer_env.benchmarks.grid.storage import read_cells
 from tooltransfer_env.benchmarks.perf import SEED, Row
 from tooltransfer_env.cache import cache_at
 from tooltransfer_env.envs.tool_transfer import ToolTransferEnv
@@ -98,33 +99,32 @@ def step_prices(scenes: Iterable[Scene]) -> dict[Scene, float]:
     return {scene: physics_step_seconds(*scene) for scene in sorted(set(scenes))}
 
 
-def raw_physics_seconds(records: Iterable[dict], prices: dict[Scene, float]) -> float:
+def raw_physics_seconds(records: Iterable[CellRecord], prices: dict[Scene, float]) -> float:
     """Raw ``mj_step`` seconds of the executions in ``records`` (their ``steps``) at ``prices``."""
     frame_skip = ToolTransferEnv().frame_skip
     return sum(
-        r["steps"] * frame_skip * prices[r["demo_task"], r["replacement_tool"]]
+        r.outcome.steps * frame_skip * prices[r.cell.demo_task, r.cell.replacement_tool]
         for r in records
-        if r.get("status") == "ok"
+        if r.outcome is not None
     )
 
 
-def run_grid(out: Path, options: Sequence[str] = ()) -> tuple[float, float, list[dict]]:
+def run_grid(out: Path, options: Sequence[str] = ()) -> tuple[float, float, list[CellRecord]]:
     """Run ``tooltransfer-bench`` into ``out``: (wall s, CPU s of driver + workers, records)."""
     args = grid.parse_args(["--out", str(out), "--workers", str(WORKERS), *options])
     wall, cpu = time.perf_counter(), _cpu_seconds()
     with contextlib.redirect_stdout(io.StringIO()):
         grid.run(args)
     wall, cpu = time.perf_counter() - wall, _cpu_seconds() - cpu
-    lines = (out / "cells.jsonl").read_text().splitlines()
-    return wall, cpu, [json.loads(line) for line in lines]
+    return wall, cpu, read_cells(out)
 
 
-def _executions(records: Iterable[dict]) -> int:
-    return sum(r.get("status") == "ok" for r in records)
+def _executions(records: Iterable[CellRecord]) -> int:
+    return sum(r.ok for r in records)
 
 
 def throughput_rows(
-    wall: float, cpu: float, records: list[dict], label: str, physics: float
+    wall: float, cpu: float, records: list[CellRecord], label: str, physics: float
 ) -> list[Row]:
     """Executions/s, cost per execution and its ratio to raw physics, and a 10⁵ projection.
 

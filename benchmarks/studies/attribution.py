@@ -14,30 +14,31 @@ import argparse
 from collections.abc import Sequence
 from pathlib import Path
 
-from tooltransfer_env.benchmarks.grid.storage import CELLS_FILE, read_run
+from tooltransfer_env.benchmarks.grid.records import CellRecord
+from tooltransfer_env.benchmarks.grid.storage import CELLS_FILE, read_cells, unique_cells
 from tooltransfer_env.tasks.base import SUCCESS_THRESHOLD, WORKING_SHARE_THRESHOLD
 
 LEFT_OUT = ("ground-truth",)
 
 
-def table(records: Sequence[dict]) -> str:
+def table(records: Sequence[CellRecord]) -> str:
     """Markdown: per task, cells at 85 %, of them the tool's and the working face's."""
     lines = [
         f"| task | cells ≥ {SUCCESS_THRESHOLD:.0%} | tool made most of the contact | "
         "success (-v1: the working face did most of the work) |",
         "|---|---:|---:|---:|",
     ]
-    for task in sorted({r["demo_task"] for r in records}):
+    for task in sorted({r.cell.demo_task for r in records}):
         done = [
-            r
+            r.outcome
             for r in records
-            if r["demo_task"] == task
-            and r.get("status") == "ok"
-            and r["learner"] not in LEFT_OUT
-            and r["performance"] >= SUCCESS_THRESHOLD
+            if r.cell.demo_task == task
+            and r.outcome is not None
+            and r.cell.learner not in LEFT_OUT
+            and r.outcome.performance >= SUCCESS_THRESHOLD
         ]
-        tool = sum((r.get("tool_contact_share") or 0.0) >= WORKING_SHARE_THRESHOLD for r in done)
-        success = sum(bool(r.get("success")) for r in done)
+        tool = sum((o.tool_contact_share or 0.0) >= WORKING_SHARE_THRESHOLD for o in done)
+        success = sum(o.success for o in done)
         lines.append(f"| {task} | {len(done)} | {tool} | {success} |")
     return "\n".join(lines)
 
@@ -49,7 +50,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     args = parser.parse_args(argv)
     if not (args.results / CELLS_FILE).is_file():
         parser.error(f"no {CELLS_FILE} in {args.results}")
-    print(table(read_run(args.results)[1]))
+    print(table(unique_cells(read_cells(args.results))[0]))
 
 
 if __name__ == "__main__":

@@ -7,8 +7,9 @@ collects one correction matrix per (task, source tool, replacement tool, seed) f
 (:mod:`tooltransfer_env.corrections.structure`) and prints two markdown tables: performance per
 cell and seed, and the structure of each task's constrained rows - with, for a teacher
 profile, the fixed-point residual its Eq. 3 noise alone would leave on the same rows.  The
-matrices are saved under ``--out`` (``<task>-<source>-<replacement>-<seed>.npz``) for the
-correction figure (:mod:`tooltransfer_env.benchmarks.studies.correction_figure`).
+matrices are saved under ``--out`` as the grid names them
+(``<task>_<source>_<replacement>_seed<seed>.npz``) for the correction figure
+(:mod:`tooltransfer_env.benchmarks.studies.correction_figure`).
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from tqdm import tqdm
 
 from tooltransfer_env import tools
 from tooltransfer_env.benchmarks.grid.intervals import SEED, bootstrap_mean
+from tooltransfer_env.corrections import matrix_file_name
 from tooltransfer_env.corrections.competence import competence
 from tooltransfer_env.corrections.structure import (
     ConstraintStructure,
@@ -71,7 +73,7 @@ def run_cell(task: str, source: str, replacement: str, seed: int, teacher: str, 
     with threadpool_limits(limits=1):
         result = competence(task, source, replacement, seed, teacher)
     if out is not None:
-        result.matrix.save(out / f"{task}-{source}-{replacement}-{seed}.npz")
+        result.matrix.save(out / matrix_file_name(task, source, replacement, seed))
     constraint = TASK_CONSTRAINT[task]
     structure = {entry.constraint: entry for entry in correction_structure(result.matrix)}
     floor = float("nan")

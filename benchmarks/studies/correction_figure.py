@@ -3,7 +3,7 @@
 ``python -m tooltransfer_env.benchmarks.studies.correction_figure DIR
 docs/corrections_minimal_effort.png``
 reads the matrices :mod:`tooltransfer_env.benchmarks.studies.competence` saved
-(``<task>-<source>-<replacement>-<seed>.npz``) and draws one correction field per cell
+(``<task>_<source>_<replacement>_seed<seed>.npz``) and draws one correction field per cell
 (:func:`tooltransfer_env.corrections.plot.draw_corrections`): a row per task, a column per
 (source, replacement) pair.
 """
@@ -21,7 +21,7 @@ matplotlib.use("Agg")  # files only; never a window
 import matplotlib.pyplot as plt
 
 from tooltransfer_env import tools
-from tooltransfer_env.corrections import CorrectionMatrix
+from tooltransfer_env.corrections import CorrectionMatrix, matrix_file_name
 from tooltransfer_env.corrections.plot import draw_corrections
 
 
@@ -38,7 +38,7 @@ def main(argv: list[str] | None = None) -> None:
     )
     for row, task in enumerate(tools.TASKS):
         for column, (source, replacement) in enumerate(pairs):
-            path = args.matrices / f"{task}-{source}-{replacement}-{args.seed}.npz"
+            path = args.matrices / matrix_file_name(task, source, replacement, args.seed)
             draw_corrections(axes[row, column], CorrectionMatrix.load(path), legend=column == 0)
     figure.tight_layout()
     args.out.parent.mkdir(parents=True, exist_ok=True)

@@ -32,8 +32,8 @@ from pathlib import Path
 
 from tooltransfer_env.baselines.rows import corrected_rows
 from tooltransfer_env.benchmarks.grid import paper as paper_figures
-from tooltransfer_env.benchmarks.grid.cells import Unit
-from tooltransfer_env.benchmarks.grid.storage import corrections_file
+from tooltransfer_env.benchmarks.grid import storage
+from tooltransfer_env.benchmarks.grid.records import CellRecord
 from tooltransfer_env.benchmarks.studies.shortfall import SplitExecution, split_execution
 from tooltransfer_env.corrections import CorrectionMatrix
 from tooltransfer_env.corrections.structure import fixed_point_centre_bound
@@ -120,47 +120,41 @@ def read_cells(directories: Sequence[Path], explain: bool = False) -> list[Choic
     With ``explain``, best-fit cells below 85 % whose matrix was saved are re-run
     (:func:`~tooltransfer_env.benchmarks.studies.shortfall.split_execution`).
     """
-    records: dict[str, dict[str, dict]] = defaultdict(dict)
+    records: dict[str, dict[str, CellRecord]] = defaultdict(dict)
     for directory in directories:
-        path = Path(directory) / "cells.jsonl"
-        with path.open(encoding="utf-8") as lines:
-            for number, line in enumerate(lines, 1):
-                try:
-                    record = json.loads(line)
-                except json.JSONDecodeError as error:
-                    raise ValueError(f"{path}:{number}: not a JSON line ({error})") from error
-                if record.get("within") and record.get("learner") in MODELS:
-                    unit = record["key"].rsplit("/", 2)[0] + "/" + str(record["seed"])
-                    records[f"{directory}:{unit}"][record["learner"]] = record
+        for record in storage.unique_cells(storage.read_cells(directory))[0]:
+            cell = record.cell
+            if record.ok and cell.within and cell.learner in MODELS:
+                unit = record.key.rsplit("/", 2)[0] + "/" + str(cell.seed)
+                records[f"{directory}:{unit}"][cell.learner] = record
     cells = []
     for key, by_learner in sorted(records.items()):
         if set(by_learner) != set(MODELS):
             continue
         best = by_learner["best-fit"]
-        diagnostics = best.get("diagnostics") or {}
-        rotation_model = (diagnostics.get("models") or {}).get("rotation") or {}
+        outcome = best.outcome
         directory = Path(key.split(":", 1)[0])
         matrix = _saved_matrix(directory, best)
         split = None
-        if explain and matrix is not None and best["performance"] < SUCCESS_THRESHOLD:
+        if explain and matrix is not None and outcome.performance < SUCCESS_THRESHOLD:
             split = split_execution(best, matrix, _randomized(directory))
         cells.append(
             ChoiceCell(
                 key,
-                best["replacement_tool"],
-                by_learner["linear"]["performance"],
-                by_learner["rotation"]["performance"],
-                best["performance"],
-                diagnostics.get("model", "identity"),
-                len(diagnostics.get("inliers") or []),
-                diagnostics.get("delta_linear"),
-                diagnostics.get("delta_rotation"),
-                best.get("transform_error_mm"),
-                best.get("transform_error_deg"),
-                best.get("tooltip_error_keyframes_mm"),
-                best.get("tooltip_error_max_mm"),
-                best.get("tooltip_error_max_at_s"),
-                rotation_model.get("failure"),
+                best.cell.replacement_tool,
+                by_learner["linear"].outcome.performance,
+                by_learner["rotation"].outcome.performance,
+                outcome.performance,
+                outcome.diagnostics.model,
+                outcome.diagnostics.inliers,
+                outcome.diagnostics.delta("linear"),
+                outcome.diagnostics.delta("rotation"),
+                outcome.transform_error_mm,
+                outcome.transform_error_deg,
+                outcome.tooltip_error_keyframes_mm,
+                outcome.tooltip_error_max_mm,
+                outcome.tooltip_error_max_at_s,
+                outcome.diagnostics.failure("rotation"),
                 _centre_bound(matrix, best),
                 split,
             )
@@ -174,25 +168,15 @@ def _randomized(directory: Path) -> bool:
     return bool(json.loads(config.read_text()).get("randomize", True)) if config.is_file() else True
 
 
-def _saved_matrix(directory: Path, record: dict) -> CorrectionMatrix | None:
+def _saved_matrix(directory: Path, record: CellRecord) -> CorrectionMatrix | None:
     """The correction matrix the grid saved for ``record``'s unit, if it is there."""
-    if "correction_task" not in record:
-        return None
-    unit = Unit(
-        record["correction_task"],
-        record["source_tool"],
-        record["replacement_tool"],
-        record["seed"],
-        (),
-        (),
-    )
-    path = corrections_file(directory, unit.name)
+    path = storage.corrections_file(directory, record.cell.matrix_file)
     return CorrectionMatrix.load(path) if path.is_file() else None
 
 
-def _centre_bound(matrix: CorrectionMatrix | None, record: dict) -> float | None:
+def _centre_bound(matrix: CorrectionMatrix | None, record: CellRecord) -> float | None:
     """The centre bound of the record's saved matrix under its teacher profile's noise."""
-    settings = TEACHER_PROFILES.get(record.get("teacher"))
+    settings = None if record.setup is None else TEACHER_PROFILES.get(record.setup.teacher)
     if settings is None or matrix is None:
         return None
     rows, _ = corrected_rows(matrix)
@@ -267,9 +251,9 @@ def main(argv: Sequence[str] | None = None) -> None:
         help="print the comparison with the paper's figures, without the table of cells",
     )
     args = parser.parse_args(argv)
-    missing = [str(d) for d in args.directories if not (d / "cells.jsonl").is_file()]
+    missing = [str(d) for d in args.directories if not (d / storage.CELLS_FILE).is_file()]
     if missing:
-        parser.error(f"no cells.jsonl in {', '.join(missing)}")
+        parser.error(f"no {storage.CELLS_FILE} in {', '.join(missing)}")
     cells = read_cells(args.directories, explain=args.explain)
     if not cells:
         parser.error("no within-task cell ran linear, rotation and best-fit")

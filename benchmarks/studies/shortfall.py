@@ -19,6 +19,7 @@ import numpy as np
 from tooltransfer_env import geometry as geo
 from tooltransfer_env.baselines import load_learner
 from tooltransfer_env.benchmarks.grid import worker_cache
+from tooltransfer_env.benchmarks.grid.records import CellRecord
 from tooltransfer_env.corrections import CorrectionMatrix
 from tooltransfer_env.skills.plan import Plan
 from tooltransfer_env.tasks.base import SUCCESS_THRESHOLD
@@ -63,20 +64,23 @@ def corrected_stretch(plan: Plan) -> np.ndarray:
     return constrained[nearest]
 
 
-def split_execution(record: dict, matrix: CorrectionMatrix, randomize: bool) -> SplitExecution:
+def split_execution(
+    record: CellRecord, matrix: CorrectionMatrix, randomize: bool
+) -> SplitExecution:
     """Re-run ``record``'s within-task cell with its learner's transform on one stretch only.
 
     The learner is refitted on the cell's saved ``matrix`` (learners are deterministic for a
     given matrix); the plan and executions are the grid's own (:mod:`worker_cache`).
     """
-    task, source, replacement = (
-        record["demo_task"],
-        record["source_tool"],
-        record["replacement_tool"],
+    cell = record.cell
+    task, source, replacement, seed = (
+        cell.demo_task,
+        cell.source_tool,
+        cell.replacement_tool,
+        cell.seed,
     )
-    seed = int(record["seed"])
     plan = worker_cache.plan(task, source, seed, randomize)
-    learned = load_learner(record["learner"]).fit(matrix).apply(plan.poses.copy())
+    learned = load_learner(cell.learner).fit(matrix).apply(plan.poses.copy())
     exact = geo.compose(plan.poses, true_transform(task, source, replacement))
     near = corrected_stretch(plan)[:, None]
 

@@ -12,7 +12,6 @@ median transform errors.  The analysis reads the true tooltips; the learner does
 from __future__ import annotations
 
 import argparse
-import json
 from collections import defaultdict
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -21,6 +20,8 @@ from pathlib import Path
 import numpy as np
 
 from tooltransfer_env import tools
+from tooltransfer_env.benchmarks.grid.records import CellRecord
+from tooltransfer_env.benchmarks.grid.storage import CELLS_FILE, read_cells, unique_cells
 
 LEARNERS = ("tool-aware", "rigid-offset")
 MARGIN = 0.05
@@ -35,26 +36,24 @@ class PairedCell:
     correction_task: str
     demo_task: str
     similar: bool
-    tool_aware: dict
-    rigid_offset: dict
+    tool_aware: CellRecord
+    rigid_offset: CellRecord
 
 
 def paired_cells(directory: Path) -> list[PairedCell]:
     """The across-task cells in ``directory``'s ``cells.jsonl`` that both learners ran."""
-    by_cell: dict[str, dict[str, dict]] = defaultdict(dict)
-    with (Path(directory) / "cells.jsonl").open(encoding="utf-8") as lines:
-        for line in lines:
-            record = json.loads(line)
-            if record["within"] or record["learner"] not in LEARNERS or record["status"] != "ok":
-                continue
-            cell = record["key"].rsplit("/", 2)[0] + "/" + str(record["seed"])
-            by_cell[cell][record["learner"]] = record
+    by_cell: dict[str, dict[str, CellRecord]] = defaultdict(dict)
+    for record in unique_cells(read_cells(directory))[0]:
+        if record.within or record.cell.learner not in LEARNERS or not record.ok:
+            continue
+        cell = record.key.rsplit("/", 2)[0] + "/" + str(record.cell.seed)
+        by_cell[cell][record.cell.learner] = record
     return [
         PairedCell(
-            pair["tool-aware"]["replacement_tool"],
-            pair["tool-aware"]["correction_task"],
-            pair["tool-aware"]["demo_task"],
-            bool(pair["tool-aware"]["tooltip_similar"]),
+            pair["tool-aware"].cell.replacement_tool,
+            pair["tool-aware"].cell.correction_task,
+            pair["tool-aware"].cell.demo_task,
+            pair["tool-aware"].setup is not None and pair["tool-aware"].setup.tooltip_similar,
             pair["tool-aware"],
             pair["rigid-offset"],
         )
@@ -63,23 +62,24 @@ def paired_cells(directory: Path) -> list[PairedCell]:
     ]
 
 
-def chosen_point_error_mm(record: dict) -> float:
+def chosen_point_error_mm(record: CellRecord) -> float:
     """Distance (mm) from tool-aware's chosen working point to the demo task's tooltip."""
-    point = record["diagnostics"].get("chosen_point")
+    point = record.outcome.diagnostics.chosen_point
     if point is None:
         return float("nan")
-    tooltip = tools.get(record["replacement_tool"]).tooltip_in_tcp(record["demo_task"])[:3]
-    return 1e3 * float(np.linalg.norm(np.asarray(point) - tooltip))
+    cell = record.cell
+    tooltip = tools.get(cell.replacement_tool).tooltip_in_tcp(cell.demo_task)[:3]
+    return 1e3 * float(np.linalg.norm(point - tooltip))
 
 
 def row(name: str, cells: Sequence[PairedCell]) -> str:
     """One Markdown row for ``cells``."""
-    ours = np.array([c.tool_aware["performance"] for c in cells])
-    theirs = np.array([c.rigid_offset["performance"] for c in cells])
+    ours = np.array([c.tool_aware.outcome.performance for c in cells])
+    theirs = np.array([c.rigid_offset.outcome.performance for c in cells])
     difference = ours - theirs
     chosen = np.nanmedian([chosen_point_error_mm(c.tool_aware) for c in cells])
     errors = [
-        np.median([getattr(c, f)["transform_error_mm"] for c in cells])
+        np.median([getattr(c, f).outcome.transform_error_mm for c in cells])
         for f in ("tool_aware", "rigid_offset")
     ]
     return (
@@ -104,7 +104,12 @@ def table(cells: Sequence[PairedCell]) -> str:
 
     def gap(item: tuple[tuple[str, str, str], list[PairedCell]]) -> float:
         return -abs(
-            np.mean([c.tool_aware["performance"] - c.rigid_offset["performance"] for c in item[1]])
+            np.mean(
+                [
+                    c.tool_aware.outcome.performance - c.rigid_offset.outcome.performance
+                    for c in item[1]
+                ]
+            )
         )
 
     for (replacement, first, second), group in sorted(groups.items(), key=gap):
@@ -117,8 +122,8 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("directory", type=Path, help="a grid --out directory")
     args = parser.parse_args(argv)
-    if not (args.directory / "cells.jsonl").is_file():
-        parser.error(f"no cells.jsonl in {args.directory}")
+    if not (args.directory / CELLS_FILE).is_file():
+        parser.error(f"no {CELLS_FILE} in {args.directory}")
     cells = paired_cells(args.directory)
     if not cells:
         parser.error("no across-task cell ran both tool-aware and rigid-offset")

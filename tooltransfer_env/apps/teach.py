@@ -43,7 +43,7 @@ import viser
 from tooltransfer_env import geometry as geo
 from tooltransfer_env import tasks, tools
 from tooltransfer_env.apps.scene_view import SceneView
-from tooltransfer_env.corrections import CorrectionMatrix
+from tooltransfer_env.corrections import CorrectionMatrix, matrix_file_name
 from tooltransfer_env.corrections.oracle import CorrectionOracle
 from tooltransfer_env.corrections.teachers import UNDO, Correction, Keyframe, TeachingSession
 from tooltransfer_env.envs.tool_transfer import WORKSPACE_HIGH, WORKSPACE_LOW, ToolTransferEnv
@@ -231,9 +231,10 @@ class BrowserTeacher:
         self._data = mujoco.MjData(env.model)
         self._arm_qpos = env.scene.arm.qpos
         if self.partial is None:
-            self.partial = Path(
-                f"{self._task}_{session.source_tool}_{session.replacement_tool}"
-                f"_seed{session.seed}.partial.npz"
+            self.partial = partial_path(
+                matrix_file_name(
+                    self._task, session.source_tool, session.replacement_tool, session.seed
+                )
             )
         self._answers, self._resumed = [], self._load_partial(session)
         if self.server is None:
@@ -657,7 +658,7 @@ def check_args(args: argparse.Namespace) -> tuple[str, str, str, Path]:
     source, replacement = tools.get(args.source).name, tools.get(args.replacement).name
     check_seed(args.seed)
     # The grid's name for this unit's matrix: it can be dropped into a results directory.
-    out = args.out or Path(f"{task}_{source}_{replacement}_seed{args.seed}.npz")
+    out = args.out or Path(matrix_file_name(task, source, replacement, args.seed))
     check_output_file(out)
     check_port(args.host, args.port)
     return task, source, replacement, out

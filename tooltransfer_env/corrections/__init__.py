@@ -13,6 +13,11 @@
   known structure, and their picture.
 """
 
-from tooltransfer_env.corrections.matrix import FILE_FORMAT, FILE_VERSION, CorrectionMatrix
+from tooltransfer_env.corrections.matrix import (
+    FILE_FORMAT,
+    FILE_VERSION,
+    CorrectionMatrix,
+    matrix_file_name,
+)
 
-__all__ = ["FILE_FORMAT", "FILE_VERSION", "CorrectionMatrix"]
+__all__ = ["FILE_FORMAT", "FILE_VERSION", "CorrectionMatrix", "matrix_file_name"]

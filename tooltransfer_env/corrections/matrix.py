@@ -35,6 +35,15 @@ FILE_VERSION = 1
 _ARRAY_FIELDS = ("original", "corrected", "keyframe_times", "corrected_mask", "reachable")
 
 
+def matrix_file_name(task: str, source_tool: str, replacement_tool: str, seed: int) -> str:
+    """The file name of the correction matrix of one (task, source, replacement, seed).
+
+    ``<task>_<source>_<replacement>_seed<seed>.npz``: what the grid saves in ``corrections/``,
+    ``tooltransfer-teach`` writes by default and the competence study saves under ``--out``.
+    """
+    return f"{task}_{source_tool}_{replacement_tool}_seed{seed}.npz"
+
+
 def _frozen(array: np.ndarray) -> np.ndarray:
     array.setflags(write=False)
     return array

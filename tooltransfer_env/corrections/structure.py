@@ -11,15 +11,15 @@ in the attempted EE frame, as in Eq. 4):
   one point fixed to the tool lands on one point of the attempted EE frame in every row:
   small ``fixed_point_residual_mm`` while ``rotation_spread_deg`` is large.
 
-:func:`correction_structure` measures these for the corrected rows of each constraint type;
-:func:`structure_columns` flattens them into record columns for the benchmark grid.
+:func:`correction_structure` measures these for the corrected rows of each constraint type
+(the benchmark grid's records keep them as ``structure_<constraint>_<field>`` columns).
 :func:`fixed_point_noise_floor` says how large the fixed-point residual is expected to be from
 the teacher's Eq. 3 noise alone, so that a measured residual can be read against it.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -79,21 +79,6 @@ def constraint_rows(matrix: CorrectionMatrix, constraint: str) -> np.ndarray:
         np.ones(len(matrix), bool) if matrix.corrected_mask is None else matrix.corrected_mask
     )
     return np.flatnonzero(corrected & (np.array(matrix.constraints) == constraint))
-
-
-def structure_columns(matrix: CorrectionMatrix) -> dict[str, float | None]:
-    """``correction_structure`` as flat columns ``structure_<constraint>_<field>``.
-
-    JSON-ready: None where a figure needs more rows.
-    """
-    columns: dict[str, float | None] = {}
-    for entry in correction_structure(matrix):
-        for field in fields(entry)[1:]:
-            value = getattr(entry, field.name)
-            columns[f"structure_{entry.constraint}_{field.name}"] = (
-                None if isinstance(value, float) and np.isnan(value) else value
-            )
-    return columns
 
 
 def _structure(constraint: str, original: np.ndarray, corrected: np.ndarray) -> ConstraintStructure:
