@@ -76,12 +76,12 @@ def test_a_locked_results_directory_is_refused_naming_the_holder(tmp_path):
 @pytest.mark.parametrize(
     ("options", "message"),
     [
-        (["--seeds", "0,0"], "--seeds: lists 0 more than once"),
-        (["--learners", "no-tf,no-tf"], "--learners: lists no-tf more than once"),
-        (["--tasks", "hook,hook"], "--tasks: lists hook more than once"),
-        (["--replacements", "mug,mug"], "--replacements: lists mug more than once"),
-        (["--learners", ""], "--learners: needs at least one name; got ''"),
-        (["--learners", " , "], "--learners: needs at least one name"),
+        (["--seeds", "0,0"], "--seeds lists 0 more than once"),
+        (["--learners", "no-tf,no-tf"], "--learners lists no-tf more than once"),
+        (["--tasks", "hook,hook"], "--tasks lists hook more than once"),
+        (["--replacements", "mug,mug"], "--replacements lists mug more than once"),
+        (["--learners", ""], "--learners needs at least one learner; got none"),
+        (["--learners", " , "], "--learners needs at least one learner"),
         (["--timeout", "0"], "--timeout: must be a number of seconds > 0; got '0'"),
         (["--timeout", "soon"], "--timeout: must be a number of seconds > 0"),
     ],
@@ -95,7 +95,10 @@ def test_repeated_or_empty_options_are_rejected(tmp_path, capsys, options, messa
 
 @pytest.mark.parametrize(
     ("seeds", "message"),
-    [("-1", "seeds must be integers >= 0; got -1"), ("0,00", "lists a seed more than once")],
+    [
+        ("-1", r"--seeds must be integers >= 0 \(e.g. 0,1,2\); got -1"),
+        ("0,00", "--seeds lists 0 more than once"),
+    ],
 )
 def test_bad_seeds_fail_before_any_work(tmp_path, seeds, message):
     with pytest.raises(ValueError, match=message):

@@ -38,7 +38,7 @@ def export_error(capsys, *argv: str) -> str:
     [
         ("-1", "--seeds must be integers >= 0 (e.g. 0,1,2); got -1"),
         ("", "--seeds needs at least one seed"),
-        ("0,0", "--seeds lists a seed more than once; give each once; got 0,0"),
+        ("0,0", "--seeds lists 0 more than once (each would be run and counted twice); give each"),
         ("a", "--seeds must be integers >= 0 (e.g. 0,1,2); got a"),
     ],
 )
@@ -86,7 +86,8 @@ def test_export_error_has_no_traceback_as_a_program(tmp_path):
     )
     assert done.returncode == 2
     assert done.stderr.strip() == (
-        "tooltransfer-export: error: --seeds lists a seed more than once; give each once; got 0,0"
+        "tooltransfer-export: error: --seeds lists 0 more than once (each would be run and "
+        "counted twice); give each once; got 0,0"
     )
 
 

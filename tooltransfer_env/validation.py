@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-import argparse
 import importlib
 import os
 import tempfile
-from collections.abc import Callable, Iterable
+from collections.abc import Iterable
 from pathlib import Path
 
 
@@ -20,22 +19,6 @@ def check_choice(kind: str, value: str, options: Iterable[str]) -> str:
     if value not in options:
         raise ValueError(f"unknown {kind} {value!r}; valid {kind}s: {', '.join(options)}")
     return value
-
-
-def choice_list(kind: str, options: Iterable[str]) -> Callable[[str], tuple[str, ...]]:
-    """An argparse ``type``: a comma-separated list, each one of ``options``.
-
-    An unknown name fails with :func:`check_choice`'s message, which lists the valid ones.
-    """
-    options = tuple(options)
-
-    def parse(text: str) -> tuple[str, ...]:
-        try:
-            return tuple(check_choice(kind, name, options) for name in text.split(","))
-        except ValueError as error:
-            raise argparse.ArgumentTypeError(str(error)) from None
-
-    return parse
 
 
 def load_class_instance(spec: str, kind: str, valid: str) -> object:

@@ -34,7 +34,7 @@ from typing import Any
 from tqdm import tqdm
 
 import tooltransfer_env
-from tooltransfer_env import tasks, tools
+from tooltransfer_env import tools
 from tooltransfer_env.baselines import load_learner
 from tooltransfer_env.benchmarks.grid.backends import BACKENDS, DEFAULT_TIMEOUT, run_units
 from tooltransfer_env.benchmarks.grid.cells import PROTOCOLS, Unit, make_units
@@ -50,6 +50,7 @@ from tooltransfer_env.corrections.teachers import (
 )
 from tooltransfer_env.learners.view import DEFAULT_LEARNER_INPUTS, LEARNER_INPUTS
 from tooltransfer_env.provenance import commit, versions
+from tooltransfer_env.selection import add_cell_options, cell_selection, split_names
 from tooltransfer_env.validation import check_choice
 
 # The families (trimesh) and the report (matplotlib) are imported where they are used, not
@@ -68,20 +69,6 @@ FILE_NAME_SAFE = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]*")
 """Task and tool names become parts of file names (the saved correction matrices)."""
 FILE_NAME_UNSAFE = re.compile(r"[^A-Za-z0-9._-]")
 """Characters replaced in a learner's name (e.g. ``module:Class``) to name its video folder."""
-
-
-def _names(text: str) -> tuple[str, ...]:
-    """A comma-separated list: at least one name, each once."""
-    names = [part.strip() for part in text.split(",") if part.strip()]
-    if not names:
-        raise argparse.ArgumentTypeError(f"needs at least one name; got {text!r}")
-    repeated = sorted({name for name in names if names.count(name) > 1})
-    if repeated:
-        raise argparse.ArgumentTypeError(
-            f"lists {', '.join(repeated)} more than once (each would be run and counted "
-            "twice); give each once"
-        )
-    return tuple(names)
 
 
 def _levels(text: str) -> tuple[str, tuple[float, ...]]:
@@ -167,7 +154,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     )
     parser.add_argument(
         "--families",
-        type=_names,
+        type=split_names,
         default=families.REPLACEMENT_FAMILIES,
         help="extended protocol: families to generate replacements from "
         f"(default: {','.join(families.REPLACEMENT_FAMILIES)})",
@@ -178,16 +165,6 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         default=DEFAULT_FAMILY_SEED,
         help="extended protocol: seed the family members are drawn with "
         f"(default {DEFAULT_FAMILY_SEED})",
-    )
-    parser.add_argument(
-        "--learners",
-        type=_names,
-        default=DEFAULT_LEARNERS,
-        help="comma-separated built-in names or module:Class "
-        f"(default: {','.join(DEFAULT_LEARNERS)})",
-    )
-    parser.add_argument(
-        "--seeds", type=_names, default=("0",), help="comma-separated integers >= 0 (default 0)"
     )
     parser.add_argument(
         "--teacher",
@@ -227,15 +204,18 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         action="store_false",
         help="the paper's fixed object placement (default: seeded randomization)",
     )
-    parser.add_argument("--tasks", type=_names, default=tools.TASKS, help="subset of tasks")
-    parser.add_argument(
-        "--sources", type=_names, default=tools.SOURCE_TOOLS, help="subset of source tools"
-    )
-    parser.add_argument(
-        "--replacements",
-        type=_names,
-        default=tools.REPLACEMENT_TOOLS,
-        help="replacement tools (any registered tool)",
+    add_cell_options(
+        parser,
+        ("tasks", "sources", "replacements", "learners", "seeds"),
+        {"learners": DEFAULT_LEARNERS},
+        {
+            "tasks": "subset of tasks",
+            "sources": "subset of source tools",
+            "replacements": "replacement tools (any registered tool)",
+            "learners": "comma-separated built-in names or module:Class "
+            f"(default: {','.join(DEFAULT_LEARNERS)})",
+            "seeds": "comma-separated integers >= 0 (default 0)",
+        },
     )
     parser.add_argument(
         "--workers",
@@ -283,7 +263,12 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         help="import MODULE first, here and in every worker (e.g. one that registers your own "
         "tools with tools.from_mesh); repeatable",
     )
-    return parser.parse_args(argv)
+    args = parser.parse_args(argv)
+    try:  # the lists' form now; their names once --import has registered its tools
+        cell_selection(args, form_only=True)
+    except ValueError as error:
+        parser.error(str(error))
+    return args
 
 
 def replacement_tools(args: argparse.Namespace) -> tuple[str, ...]:
@@ -332,27 +317,18 @@ def configuration(args: argparse.Namespace) -> dict[str, Any]:
     """The run's configuration, validated; stored as ``config.json`` (versions included)."""
     import_modules(args.imports)
     replacements = replacement_tools(args)
-    for task in args.tasks:
-        check_choice("task", task, tasks.names())
-    for tool in (*args.sources, *replacements):
-        tools.get(tool)
+    selection = cell_selection(argparse.Namespace(**{**vars(args), "replacements": replacements}))
+    for tool in (*selection.sources, *selection.replacements):
         if not FILE_NAME_SAFE.fullmatch(tool):
             raise ValueError(
                 f"tool name {tool!r} cannot be part of a file name (the grid saves "
                 "corrections/<task>_<source>_<replacement>_seed<N>.npz); use letters, digits, "
                 "'.', '_' and '-' only"
             )
-    for learner in args.learners:
+    for learner in selection.learners:
         load_learner(learner)
     load_teacher(args.teacher)
-    try:
-        seeds = [int(seed) for seed in args.seeds]
-    except ValueError as error:
-        raise ValueError(f"seeds must be integers; got {','.join(args.seeds)}") from error
-    if min(seeds) < 0:
-        raise ValueError(f"seeds must be integers >= 0; got {','.join(args.seeds)}")
-    if len(set(seeds)) < len(seeds):
-        raise ValueError(f"--seeds lists a seed more than once; got {','.join(args.seeds)}")
+    seeds = list(selection.seeds)
     if args.workers is not None and args.workers < 1:
         raise ValueError(f"--workers must be >= 1; got {args.workers}")
     if args.videos and importlib.util.find_spec("moviepy") is None:

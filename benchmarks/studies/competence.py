@@ -41,8 +41,8 @@ from tooltransfer_env.corrections.teachers import (
     load_teacher,
     teacher_settings,
 )
+from tooltransfer_env.selection import FIVE_SEEDS, add_cell_options, cell_selection
 from tooltransfer_env.tasks.base import SUCCESS_THRESHOLD
-from tooltransfer_env.validation import choice_list
 
 TASK_CONSTRAINT = {"hook": "orientation", "sweep": "position", "hammer": "position"}
 """The constraint type of each task's constrained keyframes (its waypoints' labels)."""
@@ -205,24 +205,22 @@ def _mean_range(values: np.ndarray) -> str:
 def main(argv: list[str] | None = None) -> None:
     """Command-line entry point."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seeds", default="0,1,2,3,4", help="comma-separated seeds")
-    parser.add_argument(
-        "--tasks",
-        type=choice_list("task", tools.TASKS),
-        default=tools.TASKS,
-        help="comma-separated tasks (default: all)",
-    )
+    add_cell_options(parser, ("seeds", "tasks"), {"seeds": FIVE_SEEDS})
     parser.add_argument(
         "--teacher", default=DEFAULT_TEACHER, help="teacher profile or module:Class"
     )
     parser.add_argument("--workers", type=int, default=1, help="parallel processes (default 1)")
     parser.add_argument("--out", type=Path, default=None, help="directory to save the matrices")
     args = parser.parse_args(argv)
-    seeds = [int(seed) for seed in args.seeds.split(",")]
+    try:
+        selection = cell_selection(args)
+    except ValueError as error:
+        parser.error(str(error))
+    seeds = list(selection.seeds)
     load_teacher(args.teacher)
     if args.out is not None:
         args.out.mkdir(parents=True, exist_ok=True)
-    jobs = [(*cell, seed) for seed in seeds for cell in within_task_cells(args.tasks)]
+    jobs = [(*cell, seed) for seed in seeds for cell in within_task_cells(selection.tasks)]
     with ProcessPoolExecutor(args.workers) as pool:
         futures = [pool.submit(run_cell, *job, args.teacher, args.out) for job in jobs]
         results = []

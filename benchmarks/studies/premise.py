@@ -26,6 +26,7 @@ from tqdm import tqdm
 from tooltransfer_env import tools
 from tooltransfer_env.benchmarks.grid import worker_cache
 from tooltransfer_env.benchmarks.studies.competence import within_task_cells
+from tooltransfer_env.selection import FIVE_SEEDS, add_cell_options, cell_selection
 from tooltransfer_env.skills.demos import execute_plan
 
 ALL_TOOLS = tools.SOURCE_TOOLS + tools.REPLACEMENT_TOOLS
@@ -97,13 +98,17 @@ def measure(
 def main(argv: list[str] | None = None) -> None:
     """Command-line entry point."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seeds", default="0,1,2,3,4", help="comma-separated seeds")
+    add_cell_options(parser, ("seeds",), {"seeds": FIVE_SEEDS})
     parser.add_argument("--workers", type=int, default=1, help="parallel processes (default 1)")
     args = parser.parse_args(argv)
-    seeds = [int(seed) for seed in args.seeds.split(",")]
-    print(f"Own tool: its DMP plan executed with it, mean over seeds {args.seeds}\n")
+    try:
+        seeds = list(cell_selection(args).seeds)
+    except ValueError as error:
+        parser.error(str(error))
+    shown = ",".join(map(str, seeds))
+    print(f"Own tool: its DMP plan executed with it, mean over seeds {shown}\n")
     print(own_tool_table(measure(own_tool_cells(), seeds, args.workers)))
-    print(f"\nUntransformed: the source plan executed with the replacement, seeds {args.seeds}\n")
+    print(f"\nUntransformed: the source plan executed with the replacement, seeds {shown}\n")
     print(untransformed_table(measure(within_task_cells(), seeds, args.workers)))
 
 

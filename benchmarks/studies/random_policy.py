@@ -20,7 +20,8 @@ import numpy as np
 from tqdm import tqdm
 
 from tooltransfer_env.envs import ENV_IDS
-from tooltransfer_env.validation import choice_list
+from tooltransfer_env.selection import split_names
+from tooltransfer_env.validation import check_choice
 
 FIRST_SEED = 100
 """Seed of the first episode (the grid's demonstrations use seeds from 0)."""
@@ -121,7 +122,7 @@ def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument(
         "--ids",
-        type=choice_list("env id", ENV_IDS),
+        type=split_names,
         default=ENV_IDS,
         help="comma-separated registered ids (default: all)",
     )
@@ -132,7 +133,11 @@ def main(argv: list[str] | None = None) -> None:
         "--first-seed", type=int, default=FIRST_SEED, help=f"first seed (default {FIRST_SEED})"
     )
     args = parser.parse_args(argv)
-    rows = run(args.ids, args.episodes, args.first_seed)
+    try:
+        ids = [check_choice("env id", name, ENV_IDS) for name in args.ids]
+    except ValueError as error:
+        parser.error(str(error))
+    rows = run(ids, args.episodes, args.first_seed)
     last = args.first_seed + args.episodes - 1
     print(
         f"Random policy (action_space.sample(), default settings), {args.episodes} episodes "

@@ -35,10 +35,10 @@ from tooltransfer_env import tasks, tools
 from tooltransfer_env.benchmarks.grid import worker_cache
 from tooltransfer_env.geometry import Array
 from tooltransfer_env.provenance import commit, versions
+from tooltransfer_env.selection import FIVE_SEEDS, add_cell_options, cell_selection
 from tooltransfer_env.skills.demos import execute_plan
 from tooltransfer_env.skills.plan import Plan
 from tooltransfer_env.tasks.base import SUCCESS_THRESHOLD, TeachingTolerance
-from tooltransfer_env.validation import choice_list
 
 AXES = "xyz"
 
@@ -180,19 +180,12 @@ def _numbers(text: str) -> list[float]:
 def main(argv: list[str] | None = None) -> None:
     """Command-line entry point."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument(
-        "--tasks",
-        type=choice_list("task", tools.TASKS),
-        default=tools.TASKS,
-        help="comma-separated tasks (default: all)",
+    add_cell_options(
+        parser,
+        ("tasks", "tools", "seeds"),
+        {"seeds": FIVE_SEEDS},
+        {"tools": "comma-separated built-in tools (default: all)"},
     )
-    parser.add_argument(
-        "--tools",
-        type=choice_list("tool", tools.BUILTIN_TOOLS),
-        default=tools.BUILTIN_TOOLS,
-        help="comma-separated built-in tools (default: all)",
-    )
-    parser.add_argument("--seeds", default="0,1,2,3,4", help="comma-separated seeds")
     parser.add_argument("--scales", default="1", help="comma-separated multiples of each corner")
     parser.add_argument(
         "--combined", action="store_true", help="also the outer corners (every axis at once)"
@@ -202,11 +195,15 @@ def main(argv: list[str] | None = None) -> None:
     scales = _numbers(args.scales)
     if any(scale < 0 for scale in scales):
         parser.error(f"--scales must be >= 0; got {args.scales}")
-    seeds = [int(seed) for seed in args.seeds.split(",")]
-    results = check(args.tasks, seeds, scales, args.workers, args.tools, args.combined)
+    try:
+        selection = cell_selection(args, {"tools": tools.BUILTIN_TOOLS})
+    except ValueError as error:
+        parser.error(str(error))
+    seeds = list(selection.seeds)
+    results = check(selection.tasks, seeds, scales, args.workers, selection.tools, args.combined)
     print(
         f"Seeds on which each tool's own plan succeeds, displaced by each corner (seeds "
-        f"{args.seeds}, scales {args.scales}). Computed with {versions().describe()}; "
+        f"{','.join(args.seeds)}, scales {args.scales}). Computed with {versions().describe()}; "
         f"commit `{commit()}`.\n"
     )
     print(table(results))

@@ -46,12 +46,12 @@ import gymnasium as gym
 import numpy as np
 from tqdm import tqdm
 
-from tooltransfer_env import tools
 from tooltransfer_env.corrections.oracle import CorrectionOracle
 from tooltransfer_env.corrections.teachers import DEFAULT_TEACHER, load_teacher
 from tooltransfer_env.envs.registration import env_id
+from tooltransfer_env.selection import add_cell_options, cell_selection
 from tooltransfer_env.skills.demos import demonstrate, execute_plan, task_model
-from tooltransfer_env.validation import check_choice, check_output_dir
+from tooltransfer_env.validation import check_output_dir
 
 INFO_KEYS = ("score", "performance", "success")
 """The per-step info entries kept in the datasets."""
@@ -324,39 +324,22 @@ def export_corrections(
     return written
 
 
-def _pairs(text: str) -> list[str]:
-    return [part.strip() for part in text.split(",") if part.strip()]
-
-
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     """Command-line options (``tooltransfer-export --help``)."""
     parser = argparse.ArgumentParser(
         prog="tooltransfer-export", description=__doc__.splitlines()[0]
     )
     parser.add_argument("what", choices=("demos", "corrections"), help="which episodes to export")
-    parser.add_argument(
-        "--tasks", type=_pairs, default=list(tools.TASKS), help="tasks (default all)"
-    )
-    parser.add_argument(
-        "--tools",
-        type=_pairs,
-        default=list(tools.BUILTIN_TOOLS),
-        help="demos: the demonstrating tools (default: the five built-in tools)",
-    )
-    parser.add_argument(
-        "--sources", type=_pairs, default=list(tools.SOURCE_TOOLS), help="corrections: source tools"
-    )
-    parser.add_argument(
-        "--replacements",
-        type=_pairs,
-        default=list(tools.REPLACEMENT_TOOLS),
-        help="corrections: replacement tools",
-    )
-    parser.add_argument(
-        "--seeds",
-        type=_pairs,
-        default=["0"],
-        help="episode seeds: distinct integers >= 0, comma-separated (default 0)",
+    add_cell_options(
+        parser,
+        ("tasks", "tools", "sources", "replacements", "seeds"),
+        helps={
+            "tasks": "tasks (default all)",
+            "tools": "demos: the demonstrating tools (default: the five built-in tools)",
+            "sources": "corrections: source tools",
+            "replacements": "corrections: replacement tools",
+            "seeds": "episode seeds: distinct integers >= 0, comma-separated (default 0)",
+        },
     )
     parser.add_argument(
         "--teacher",
@@ -381,22 +364,6 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     return parser.parse_args(argv)
 
 
-def parse_seeds(texts: Sequence[str]) -> list[int]:
-    """``--seeds`` as integers: at least one, each an integer >= 0, each once."""
-    given = ",".join(texts)
-    if not texts:
-        raise ValueError("--seeds needs at least one seed (integers >= 0, e.g. 0,1,2); got none")
-    try:
-        seeds = [int(text) for text in texts]
-    except ValueError:
-        raise ValueError(f"--seeds must be integers >= 0 (e.g. 0,1,2); got {given}") from None
-    if min(seeds) < 0:
-        raise ValueError(f"--seeds must be integers >= 0 (e.g. 0,1,2); got {given}")
-    if len(set(seeds)) < len(seeds):
-        raise ValueError(f"--seeds lists a seed more than once; give each once; got {given}")
-    return seeds
-
-
 def plan_export(args: argparse.Namespace) -> tuple[list[int], list[tuple[str, ...]], list[str]]:
     """Check every option before any work: the seeds, the work items, the ids finished already.
 
@@ -405,32 +372,24 @@ def plan_export(args: argparse.Namespace) -> tuple[list[int], list[tuple[str, ..
             seeds, a bad ``--out`` or, without ``--overwrite``, a dataset there that is
             unfinished or was made with other options.
     """
-    seeds = parse_seeds(args.seeds)
-    for option in ("tasks", *(("tools",) if args.what == "demos" else ("sources", "replacements"))):
-        if not getattr(args, option):
-            raise ValueError(f"--{option} needs at least one name")
-    for task in args.tasks:
-        check_choice("task", task, tools.TASKS)
+    selection = cell_selection(args)
+    seeds = list(selection.seeds)
     if args.what == "demos":
-        items: list[tuple[str, ...]] = [(task, tool) for task in args.tasks for tool in args.tools]
-        for tool in args.tools:
-            tools.get(tool)
+        items: list[tuple[str, ...]] = [
+            (task, tool) for task in selection.tasks for tool in selection.tools
+        ]
         ids = [demos_id(*item) for item in items]
         options = export_options(seeds, args.randomize)
     else:
         items = [
             (task, source, replacement)
-            for task in args.tasks
-            for source in args.sources
-            for replacement in args.replacements
+            for task in selection.tasks
+            for source in selection.sources
+            for replacement in selection.replacements
         ]
-        for tool in (*args.sources, *args.replacements):
-            tools.get(tool)
         load_teacher(args.teacher)
         ids = [corrections_id(*item) for item in items]
         options = export_options(seeds, args.randomize, args.teacher)
-    if len(set(ids)) < len(ids):
-        raise ValueError("a task or tool is listed more than once; give each once")
     check_output_dir(args.out, "--out")
     return seeds, items, check_existing(args.out, ids, options, args.overwrite)
 
