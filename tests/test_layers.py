@@ -1,6 +1,6 @@
 """Imports run one way: every module imports only from its own layer or the layers below.
 
-The layers, from the bottom: geometry and the other plain modules; the robot; tools; tasks;
+The layers, from the bottom: geometry and the other plain modules; the robot; tasks; tools;
 environments; skills (plans, demonstrations, DMPs); corrections (matrix, oracle, teachers);
 learners; baselines; apps, datasets and provenance; the grid; the studies and perf.  Every
 ``import`` and ``from ... import`` of the package's own modules is read from the source (in
@@ -28,8 +28,8 @@ LAYERS = (
         "tooltransfer_env.assets",
     ),
     ("tooltransfer_env.robot",),
-    ("tooltransfer_env.tools",),
     ("tooltransfer_env.tasks",),
+    ("tooltransfer_env.tools",),
     ("tooltransfer_env.envs",),
     ("tooltransfer_env",),  # the package itself: importing it registers the environments
     ("tooltransfer_env.skills",),

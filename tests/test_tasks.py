@@ -211,3 +211,9 @@ def test_sweep_height_keeps_every_tool_clear_of_the_box_top():
                 geo.transform_points(placed, model.mesh_vert[start : start + count])[:, 2].min(),
             )
         assert config.top + 0.002 < lowest < config.top + config.pompom_radius, (name, lowest)
+
+
+def test_the_task_names_are_the_tasks_and_every_tool_has_a_tooltip_for_each():
+    assert tasks.TASKS == tasks.names() == tuple(tasks.TASK_TYPES) == ("hook", "sweep", "hammer")
+    assert tools.TASKS is tasks.TASKS
+    assert all(tuple(tools.get(name).task_tooltips) == tasks.TASKS for name in tools.names())

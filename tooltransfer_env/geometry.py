@@ -285,3 +285,24 @@ def random_quat(rng: np.random.Generator, size: int | None = None) -> Array:
     shape = (QUAT_SIZE,) if size is None else (size, QUAT_SIZE)
     quat = rng.normal(size=shape)
     return canonical(quat / np.linalg.norm(quat, axis=-1, keepdims=True))
+
+
+def _unit(vector: ArrayLike, what: str) -> np.ndarray:
+    vector = as_vector(vector, what)
+    norm = float(np.linalg.norm(vector))
+    if norm < 1e-9:
+        raise ValueError(f"{what} has zero length")
+    return vector / norm
+
+
+def frame_pose(origin: ArrayLike, z_axis: ArrayLike, x_axis: ArrayLike) -> np.ndarray:
+    """Pose of a frame with the given origin, +z axis and (approximate) +x axis.
+
+    ``x_axis`` is made orthogonal to ``z_axis`` (Gram–Schmidt), so it only has to point the
+    right way; it must not be parallel to ``z_axis``.
+    """
+    z = _unit(z_axis, "z axis")
+    x = np.asarray(x_axis, dtype=np.float64)
+    x = _unit(x - np.dot(x, z) * z, "x axis (its part orthogonal to the z axis)")
+    rotation = np.column_stack([x, np.cross(z, x), z])
+    return make_pose(origin, quat_from_matrix(rotation))

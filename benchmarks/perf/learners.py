@@ -26,6 +26,7 @@ from tooltransfer_env.baselines import BUILTIN_LEARNERS, GroundTruthTransform, T
 from tooltransfer_env.benchmarks.perf import SEED, Row
 from tooltransfer_env.corrections import CorrectionMatrix, synthetic
 from tooltransfer_env.learners import Learner
+from tooltransfer_env.tasks import TASKS
 
 LARGE_ROWS = 10_000
 
@@ -95,11 +96,11 @@ def tool_aware_fit_time() -> list[Row]:
     learner = ToolAwareTransfer()
     rng = np.random.default_rng(SEED)
     first, build, fit = [], [], []
-    for task in synthetic.TASKS:
+    for task in TASKS:
         for source in tools.SOURCE_TOOLS:
             plan = task_model(demonstrate(task, source, SEED)).plan()
             for replacement in tools.REPLACEMENT_TOOLS:
-                correction_task = synthetic.TASKS[(synthetic.TASKS.index(task) + 1) % 3]
+                correction_task = TASKS[(TASKS.index(task) + 1) % 3]
                 matrix = synthetic.synthetic_matrix(
                     rng, "orientation", correction_task, source, replacement
                 ).corrections

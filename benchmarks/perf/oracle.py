@@ -18,6 +18,7 @@ from tooltransfer_env.benchmarks.perf import SEED, Row
 from tooltransfer_env.corrections.oracle import CorrectionOracle
 from tooltransfer_env.envs.tool_transfer import ToolTransferEnv
 from tooltransfer_env.skills.demos import demonstrate, execute_plan, task_model
+from tooltransfer_env.tasks import TASKS
 
 SOURCE, REPLACEMENT = "hammer", "mug"
 
@@ -25,7 +26,7 @@ SOURCE, REPLACEMENT = "hammer", "mug"
 def oracle_rows() -> list[Row]:
     """Per task: DMP demonstration + plan, one correction matrix, one plan execution (s)."""
     rows = []
-    for task in tools.TASKS:
+    for task in TASKS:
         start = time.perf_counter()
         plan = task_model(demonstrate(task, SOURCE, SEED)).plan()
         planned = time.perf_counter()
@@ -48,7 +49,7 @@ def oracle_rows() -> list[Row]:
 def own_plan_execution() -> list[Row]:
     """Seconds to execute each tool's own DMP plan (tasks × built-in tools, compiled env)."""
     seconds = []
-    for task in tools.TASKS:
+    for task in TASKS:
         for tool in tools.BUILTIN_TOOLS:
             plan = task_model(demonstrate(task, tool, SEED)).plan()
             env = ToolTransferEnv(task=task, tool=tool, control_mode="ee_pose")

@@ -42,6 +42,7 @@ from tooltransfer_env.corrections.teachers import (
     teacher_settings,
 )
 from tooltransfer_env.selection import FIVE_SEEDS, add_cell_options, cell_selection
+from tooltransfer_env.tasks import TASKS
 from tooltransfer_env.tasks.base import SUCCESS_THRESHOLD
 
 TASK_CONSTRAINT = {"hook": "orientation", "sweep": "position", "hammer": "position"}
@@ -63,7 +64,7 @@ class CellResult:
     the teacher is a profile, whose noise is known)."""
 
 
-def within_task_cells(task_names: Sequence[str] = tools.TASKS) -> list[tuple[str, str, str]]:
+def within_task_cells(task_names: Sequence[str] = TASKS) -> list[tuple[str, str, str]]:
     """The 18 (task, source tool, replacement tool) cells, or those of ``task_names``."""
     return list(itertools.product(task_names, tools.SOURCE_TOOLS, tools.REPLACEMENT_TOOLS))
 
@@ -181,7 +182,7 @@ def structure_intervals_table(results: list[CellResult]) -> str:
 
 def _tasks_of(results: list[CellResult]) -> list[str]:
     """The tasks that ``results`` hold, in the benchmark's order."""
-    return [task for task in tools.TASKS if any(r.task == task for r in results)]
+    return [task for task in TASKS if any(r.task == task for r in results)]
 
 
 def _interval(values: np.ndarray, seeds: list[int]) -> str:

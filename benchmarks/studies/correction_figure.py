@@ -23,6 +23,7 @@ import matplotlib.pyplot as plt
 from tooltransfer_env import tools
 from tooltransfer_env.corrections import CorrectionMatrix, matrix_file_name
 from tooltransfer_env.corrections.plot import draw_corrections
+from tooltransfer_env.tasks import TASKS
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -34,9 +35,9 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args(argv)
     pairs = list(itertools.product(tools.SOURCE_TOOLS, tools.REPLACEMENT_TOOLS))
     figure, axes = plt.subplots(
-        len(tools.TASKS), len(pairs), figsize=(3.6 * len(pairs), 3.6 * len(tools.TASKS))
+        len(TASKS), len(pairs), figsize=(3.6 * len(pairs), 3.6 * len(TASKS))
     )
-    for row, task in enumerate(tools.TASKS):
+    for row, task in enumerate(TASKS):
         for column, (source, replacement) in enumerate(pairs):
             path = args.matrices / matrix_file_name(task, source, replacement, args.seed)
             draw_corrections(axes[row, column], CorrectionMatrix.load(path), legend=column == 0)

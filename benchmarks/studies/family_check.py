@@ -35,10 +35,11 @@ from tqdm import tqdm
 from tooltransfer_env.cache import cache_at
 from tooltransfer_env.envs.tool_transfer import ToolTransferEnv
 from tooltransfer_env.skills.demos import demonstrate, execute_plan, task_model
+from tooltransfer_env.tasks import TASKS
 from tooltransfer_env.tools import families, registry
 from tooltransfer_env.tools.asset_check import check_tool
 from tooltransfer_env.tools.metadata import load_tool
-from tooltransfer_env.tools.tool import MAX_HANDLE_WIDTH, TASKS
+from tooltransfer_env.tools.tool import MAX_HANDLE_WIDTH
 
 HOLD_SECONDS = 10.0
 AT_REST = 0.02

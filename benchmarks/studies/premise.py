@@ -28,6 +28,7 @@ from tooltransfer_env.benchmarks.grid import worker_cache
 from tooltransfer_env.benchmarks.studies.competence import within_task_cells
 from tooltransfer_env.selection import FIVE_SEEDS, add_cell_options, cell_selection
 from tooltransfer_env.skills.demos import execute_plan
+from tooltransfer_env.tasks import TASKS
 
 ALL_TOOLS = tools.SOURCE_TOOLS + tools.REPLACEMENT_TOOLS
 """The built-in tools, sources first."""
@@ -46,7 +47,7 @@ def performance(task: str, planned_with: str, executed_with: str, seed: int) -> 
 
 def own_tool_cells() -> list[tuple[str, str, str]]:
     """(task, tool, tool) for every task and built-in tool."""
-    return [(task, tool, tool) for task in tools.TASKS for tool in ALL_TOOLS]
+    return [(task, tool, tool) for task in TASKS for tool in ALL_TOOLS]
 
 
 def _table(header: list[str], rows: list[list[str]]) -> str:
@@ -59,7 +60,7 @@ def own_tool_table(scores: dict[tuple[str, str, str], list[float]]) -> str:
     """Mean performance over seeds: tasks × tools."""
     rows = [
         [task, *(f"{np.mean(scores[task, tool, tool]):.2f}" for tool in ALL_TOOLS)]
-        for task in tools.TASKS
+        for task in TASKS
     ]
     return _table(["task", *ALL_TOOLS], rows)
 
@@ -69,7 +70,7 @@ def untransformed_table(scores: dict[tuple[str, str, str], list[float]]) -> str:
     replacements = tools.REPLACEMENT_TOOLS
     rows = [
         [task, source, *(f"{np.mean(scores[task, source, r]):.2f}" for r in replacements)]
-        for task, source in itertools.product(tools.TASKS, tools.SOURCE_TOOLS)
+        for task, source in itertools.product(TASKS, tools.SOURCE_TOOLS)
     ]
     cells = {replacement: [] for replacement in tools.REPLACEMENT_TOOLS}
     for (_, _, replacement), values in scores.items():

@@ -27,6 +27,7 @@ import numpy as np
 from tooltransfer_env import geometry as geo
 from tooltransfer_env import tools
 from tooltransfer_env.benchmarks.grid.paper import SIMILAR_EXECUTIONS
+from tooltransfer_env.tasks import TASKS
 from tooltransfer_env.tools.ground_truth import DEFAULT_SIMILAR_TOLERANCE_DEG
 
 SPINS_DEG = (0.0, 90.0, 180.0, 270.0)
@@ -57,8 +58,8 @@ def _relations(orientations: np.ndarray) -> np.ndarray:
 def _tooltip_orientations(tool: str, choice: dict[str, str] | None = None) -> np.ndarray:
     """``(3, 4)``: the tool's tooltip orientation per task (its own, or ``choice``'s)."""
     known = tools.get(tool)
-    names = choice or {task: known.task_tooltips[task] for task in tools.TASKS}
-    return np.array([np.asarray(known.tooltips[names[task]])[3:] for task in tools.TASKS])
+    names = choice or {task: known.task_tooltips[task] for task in TASKS}
+    return np.array([np.asarray(known.tooltips[names[task]])[3:] for task in TASKS])
 
 
 def _angle_table(theirs: np.ndarray, ours: np.ndarray) -> np.ndarray:
@@ -88,8 +89,8 @@ def similar_pairs(
     angles = {}
     for source in sources:
         theirs = _relations(_tooltip_orientations(source))
-        for a, b in itertools.permutations(range(len(tools.TASKS)), 2):
-            key = (source, tools.TASKS[a], tools.TASKS[b])
+        for a, b in itertools.permutations(range(len(TASKS)), 2):
+            key = (source, TASKS[a], TASKS[b])
             angles[key] = float(np.degrees(geo.quat_angle(theirs[a, b], own[a, b])))
     count = sum(angle <= tolerance_deg for angle in angles.values())
     tool = tools.get(replacement)
@@ -111,8 +112,8 @@ def similar_pairs(
     )
     options = {
         source: [
-            dict(zip(tools.TASKS, names_, strict=True))
-            for names_ in itertools.product(tools.get(source).tooltips, repeat=len(tools.TASKS))
+            dict(zip(TASKS, names_, strict=True))
+            for names_ in itertools.product(tools.get(source).tooltips, repeat=len(TASKS))
         ]
         for source in searched_sources
     }
@@ -130,7 +131,7 @@ def similar_pairs(
         index = np.unravel_index(int(np.argmax(total)), total.shape)
         if int(total[index]) > best_count:
             best_count = int(total[index])
-            best_choice = {task: names[i] for task, i in zip(tools.TASKS, index, strict=True)}
+            best_choice = {task: names[i] for task, i in zip(TASKS, index, strict=True)}
             best_sources = dict(zip(options, picked, strict=True))
     return SimilarPairs(replacement, angles, count, best_count, best_choice, best_sources)
 
@@ -143,9 +144,9 @@ def table(results: Sequence[SimilarPairs], tolerance_deg: float) -> str:
         "|---|---|---|---|---|",
     ]
     for result in results:
-        choice = ", ".join(result.best_choice[task] for task in tools.TASKS)
+        choice = ", ".join(result.best_choice[task] for task in TASKS)
         for source, picked in result.best_sources.items():
-            choice += f"; {source}: " + ", ".join(picked[task] for task in tools.TASKS)
+            choice += f"; {source}: " + ", ".join(picked[task] for task in TASKS)
         lines.append(
             f"| {result.replacement} | {result.count} | "
             f"{SIMILAR_EXECUTIONS.get(result.replacement, '-')} | {result.best_count} | {choice} |"

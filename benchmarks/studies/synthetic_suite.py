@@ -43,6 +43,7 @@ from tooltransfer_env.baselines.transfer_by_correction import (
 )
 from tooltransfer_env.corrections import synthetic
 from tooltransfer_env.corrections.structure import fixed_point_centre_bound
+from tooltransfer_env.tasks import TASKS
 
 RAY_AXIS = np.array([0.0, 0.0, 1.0])
 """Our gripper's counterpart of the paper's x axis: the TCP approach axis."""
@@ -213,7 +214,7 @@ def ray_rows(tool_names: Sequence[str] | None = None) -> list[RayRow]:
     """One :class:`RayRow` per built-in tool and task, from the tools' current designs."""
     rows = []
     for name in tools.BUILTIN_TOOLS if tool_names is None else tool_names:
-        for task in synthetic.TASKS:
+        for task in TASKS:
             tooltip = tools.get(name).tooltip_in_tcp(task)[:3]
             along = float(tooltip @ RAY_AXIS)
             across = float(np.linalg.norm(tooltip - along * RAY_AXIS))
@@ -261,7 +262,7 @@ def main(argv: Sequence[str] | None = None) -> None:
             "--per-cell must be >= 1, --seed and --jitter >= 0; "
             f"got {args.per_cell}, {args.seed}, {args.jitter}"
         )
-    total = 2 * len(tools.BUILTIN_TOOLS) * len(synthetic.TASKS) * args.per_cell
+    total = 2 * len(tools.BUILTIN_TOOLS) * len(TASKS) * args.per_cell
     matrices = synthetic.suite(args.seed, args.per_cell, jitter=np.radians(args.jitter))
     results = [evaluate(m) for m in tqdm(matrices, total=total, desc="synthetic suite")]
     print(

@@ -32,12 +32,12 @@ from tooltransfer_env import tools
 from tooltransfer_env.corrections import CorrectionMatrix
 from tooltransfer_env.corrections.teachers import TeacherSettings, teacher_settings
 from tooltransfer_env.geometry import Array
+from tooltransfer_env.tasks import TASKS
 from tooltransfer_env.tools.ground_truth import true_transform
 from tooltransfer_env.validation import check_choice
 
 STRUCTURES = ("orientation", "tooltip")
 """Fig. 3a (orientation constraint) and Fig. 3b (tooltip constraint)."""
-TASKS = ("hook", "sweep", "hammer")
 KEYFRAMES = (7, 12)
 """Fewest and most keyframes of a matrix (the paper's demonstrations had 7-12)."""
 MAX_UNCORRECTED = 0.5

@@ -24,12 +24,14 @@ from tooltransfer_env.tasks.sweep import SweepLayout, SweepTask
 from tooltransfer_env.validation import check_choice
 
 TASK_TYPES: dict[str, type[Task]] = {"hook": HookTask, "sweep": SweepTask, "hammer": HammerTask}
-"""Task name → configuration class, in the order of ``tooltransfer_env.tools.TASKS``."""
+"""Task name → configuration class."""
+TASKS: tuple[str, ...] = tuple(TASK_TYPES)
+"""The tasks' names, in the benchmark's order: every tool has a tooltip for each."""
 
 
 def names() -> tuple[str, ...]:
-    """Names of the tasks."""
-    return tuple(TASK_TYPES)
+    """Names of the tasks (:data:`TASKS`)."""
+    return TASKS
 
 
 def make(task: str | Task) -> Task:
@@ -42,6 +44,7 @@ def make(task: str | Task) -> Task:
 __all__ = [
     "REWARD_TERMS",
     "SUCCESS_THRESHOLD",
+    "TASKS",
     "TASK_TYPES",
     "HammerLayout",
     "HammerTask",

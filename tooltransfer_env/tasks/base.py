@@ -169,7 +169,7 @@ def uniform(rng: np.random.Generator, half_range: float, size: int | None = None
 class Task(abc.ABC):
     """A task's configuration (subclasses are frozen dataclasses of numbers).
 
-    Subclasses set :attr:`name` (one of :data:`tooltransfer_env.tools.TASKS`), :attr:`score_unit`
+    Subclasses set :attr:`name` (one of :data:`tooltransfer_env.tasks.TASKS`), :attr:`score_unit`
     and :attr:`default_episode_steps`, declare their reset half-ranges with :func:`reset_range`,
     and implement the abstract methods.
     """

@@ -20,7 +20,7 @@ import mujoco
 import numpy as np
 
 from tooltransfer_env import geometry as geo
-from tooltransfer_env.geometry import Array
+from tooltransfer_env.geometry import Array, frame_pose
 from tooltransfer_env.tasks.base import (
     SUCCESS_THRESHOLD,
     WORKING_SHARE_THRESHOLD,
@@ -34,7 +34,6 @@ from tooltransfer_env.tasks.base import (
     reset_range,
     uniform,
 )
-from tooltransfer_env.tools.frames import frame_pose
 
 _HOLDER_RGBA = (0.55, 0.4, 0.25, 1.0)
 _PEG_RGBA = (0.85, 0.15, 0.15, 1.0)

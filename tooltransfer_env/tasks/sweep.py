@@ -18,7 +18,7 @@ import mujoco
 import numpy as np
 
 from tooltransfer_env import geometry as geo
-from tooltransfer_env.geometry import Array
+from tooltransfer_env.geometry import Array, frame_pose
 from tooltransfer_env.tasks.base import (
     Layout,
     Metric,
@@ -30,7 +30,6 @@ from tooltransfer_env.tasks.base import (
     reset_range,
     uniform,
 )
-from tooltransfer_env.tools.frames import frame_pose
 
 _BOX_RGBA = (0.95, 0.8, 0.1, 1.0)
 _POMPOM_COLOURS = (

@@ -9,6 +9,7 @@ around each design: :mod:`tooltransfer_env.tools.families`.
 >>> tools.get("hammer").tooltip_in_tcp("hook")  # the claw tip in the TCP frame  # doctest: +SKIP
 """
 
+from tooltransfer_env.tasks import TASKS
 from tooltransfer_env.tools import registry
 from tooltransfer_env.tools.attach import (
     arm_scene_with_tool,
@@ -33,7 +34,7 @@ from tooltransfer_env.tools.registry import (
     names,
     register,
 )
-from tooltransfer_env.tools.tool import ROLES, TASKS, Tool
+from tooltransfer_env.tools.tool import ROLES, Tool
 
 
 def get(name: str) -> Tool:

@@ -36,12 +36,13 @@ import numpy as np
 from tqdm import tqdm
 
 from tooltransfer_env.cache import cache_dir
+from tooltransfer_env.tasks import TASKS
 from tooltransfer_env.tools import designs, meshes, registry
 from tooltransfer_env.tools.asset_check import installed_versions
 from tooltransfer_env.tools.designs import ToolDesign
 from tooltransfer_env.tools.generate import generate_tool
 from tooltransfer_env.tools.metadata import METADATA_FILE, load_tool, read_metadata
-from tooltransfer_env.tools.tool import TASKS, Tool
+from tooltransfer_env.tools.tool import Tool
 
 CACHE_FORMAT = 1
 """Bumped when the folder layout changes, so older folders are not reused."""

@@ -34,27 +34,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from tooltransfer_env import geometry
-
-
-def _unit(vector: ArrayLike, what: str) -> np.ndarray:
-    vector = geometry.as_vector(vector, what)
-    norm = float(np.linalg.norm(vector))
-    if norm < 1e-9:
-        raise ValueError(f"{what} has zero length")
-    return vector / norm
-
-
-def frame_pose(origin: ArrayLike, z_axis: ArrayLike, x_axis: ArrayLike) -> np.ndarray:
-    """Pose of a frame with the given origin, +z axis and (approximate) +x axis.
-
-    ``x_axis`` is made orthogonal to ``z_axis`` (Gram–Schmidt), so it only has to point the
-    right way; it must not be parallel to ``z_axis``.
-    """
-    z = _unit(z_axis, "z axis")
-    x = np.asarray(x_axis, dtype=np.float64)
-    x = _unit(x - np.dot(x, z) * z, "x axis (its part orthogonal to the z axis)")
-    rotation = np.column_stack([x, np.cross(z, x), z])
-    return geometry.make_pose(origin, geometry.quat_from_matrix(rotation))
+from tooltransfer_env.geometry import frame_pose as frame_pose  # tooltips are built with it
 
 
 def grasp_pose(point: ArrayLike, approach: ArrayLike, closing: ArrayLike) -> np.ndarray:

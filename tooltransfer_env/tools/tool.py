@@ -16,10 +16,8 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from tooltransfer_env import geometry
+from tooltransfer_env.tasks import TASKS
 from tooltransfer_env.validation import check_choice
-
-TASKS: tuple[str, ...] = ("hook", "sweep", "hammer")
-"""The tasks every tool has a tooltip for."""
 
 ROLES: tuple[str, ...] = ("source", "replacement", "user")
 """``source``: demonstrations are given with it; ``replacement``: transferred to; ``user``."""
