@@ -1,6 +1,14 @@
 """Learners that tests pass to the benchmark grid by ``module:Class``."""
 
+import os
+import tempfile
+import time
+from pathlib import Path
+
 from tooltransfer_env.learners import RigidOffsetTransform
+
+GATE = "TOOLTRANSFER_TEST_GATE"
+"""Names the folder whose token files let :class:`Gated` fits return."""
 
 
 class LastCorrection:
@@ -74,14 +82,32 @@ class KillsWorker:
         os._exit(3)
 
 
-class Slow:
-    """A correct learner that takes its time (gives a Ctrl-C or kill something to land on)."""
+class Gated:
+    """A correct learner whose fit returns once the test hands it a token (see :func:`admit`).
+
+    Each fit takes one file ``token-*`` from the folder ``$TOOLTRANSFER_TEST_GATE``, waiting
+    until there is one, so the test decides when each unit's cells are done and a Ctrl-C or a
+    kill lands on a busy worker.
+    """
 
     def fit(self, corrections):
-        import time
+        gate = Path(os.environ[GATE])
+        while True:
+            for token in sorted(gate.glob("token-*")):
+                try:
+                    token.unlink()
+                except FileNotFoundError:  # another worker took it
+                    continue
+                return RigidOffsetTransform(RigidOffsetTransform.offsets(corrections)[-1])
+            time.sleep(0.05)
 
-        time.sleep(3)
-        return RigidOffsetTransform(RigidOffsetTransform.offsets(corrections)[-1])
+
+def admit(gate: Path, fits: int) -> None:
+    """Let ``fits`` more :class:`Gated` fits return."""
+    gate.mkdir(exist_ok=True)
+    for _ in range(fits):
+        handle, _ = tempfile.mkstemp(prefix="token-", dir=gate)
+        os.close(handle)
 
 
 class ContextBroken:

@@ -1,5 +1,5 @@
 """The grid under faults, with real processes: the real ``tooltransfer-bench`` on grids of one
-to four units, with learners that hang, kill their worker or take their time, and a main
+to four units, with learners that hang, kill their worker or wait for the test, and a main
 process that is interrupted, SIGKILLed or started twice.
 
 In every case each cell is saved exactly once, the run finishes (or a rerun does), and no
@@ -17,6 +17,7 @@ import uuid
 from pathlib import Path
 
 import pytest
+from grid_learners import GATE, admit
 
 TESTS = Path(__file__).resolve().parent
 GRID = ["--protocol", "within", "--tasks", "hammer", "--sources", "hammer"]
@@ -29,7 +30,7 @@ def bench(out: Path, *options: str) -> tuple[subprocess.Popen, str]:
     """Start ``tooltransfer-bench``; return the process and its marker."""
     marker = uuid.uuid4().hex
     path = os.pathsep.join(filter(None, [str(TESTS), os.environ.get("PYTHONPATH")]))
-    environment = {**os.environ, MARKER: marker, "PYTHONPATH": path}
+    environment = {**os.environ, MARKER: marker, "PYTHONPATH": path, GATE: str(out / "gate")}
     command = [sys.executable, "-m", "tooltransfer_env.benchmarks.grid.cli", "--out", str(out)]
     process = subprocess.Popen(
         [*command, *GRID, *options],
@@ -115,12 +116,14 @@ def test_hung_and_dying_learners_fail_their_own_cells_only(tmp_path):
 
 @pytest.mark.slow
 def test_interrupt_then_sigkill_then_rerun_saves_every_cell_once(tmp_path):
-    # Four units, one at a time: a unit's cells are saved together once its learners are fitted
-    # (the slow one takes 3 s), so at every interruption below units are still to run.
+    # Four units, one at a time: a unit's cells are saved together once its learners are fitted,
+    # and the gated one returns only when admitted, so at every interruption below units are
+    # still to run, a worker waiting in learner code.
     options = ["--replacements", "mug,scrub-brush", "--sources", "hammer,spatula"]
-    options += ["--workers", "1", "--learners", "no-tf,grid_learners:Slow,rigid-offset"]
-    # Ctrl-C after the first cell: a one-line summary (within 30 s even on 2 busy cores: a
+    options += ["--workers", "1", "--learners", "no-tf,grid_learners:Gated,rigid-offset"]
+    # Ctrl-C after the first unit: a one-line summary (within 30 s even on 2 busy cores: a
     # worker may be starting), no traceback, no workers left.
+    admit(tmp_path / "gate", 1)
     process, marker = bench(tmp_path, *options)
     wait_for_cells(tmp_path, 1, process)
     process.send_signal(signal.SIGINT)
@@ -134,6 +137,7 @@ def test_interrupt_then_sigkill_then_rerun_saves_every_cell_once(tmp_path):
     first = saved(tmp_path)
     assert 0 < len(first) < 12
     # SIGKILL of the main process: the workers die with it; the stale lock blocks nothing.
+    admit(tmp_path / "gate", 1)
     process, marker = bench(tmp_path, *options)
     wait_for_cells(tmp_path, len(first) + 1, process)
     # Kill while a worker is busy (between units the supervisor may have none running).
@@ -146,6 +150,7 @@ def test_interrupt_then_sigkill_then_rerun_saves_every_cell_once(tmp_path):
     process.wait()
     assert_all_gone(marker)
     # The rerun finishes the grid: every cell once.
+    admit(tmp_path / "gate", 4)
     process, marker = bench(tmp_path, *options)
     _, stderr = process.communicate(timeout=900)
     assert process.returncode == 0, stderr
@@ -158,8 +163,9 @@ def test_interrupt_then_sigkill_then_rerun_saves_every_cell_once(tmp_path):
 
 @pytest.mark.slow
 def test_second_run_into_the_same_out_is_refused_naming_the_first(tmp_path):
-    options = ["--replacements", "mug", "--learners", "grid_learners:Slow", "--workers", "1"]
-    first, first_marker = bench(tmp_path, *options)
+    options = ["--replacements", "mug", "--learners", "grid_learners:Gated", "--workers", "1"]
+    (tmp_path / "gate").mkdir()
+    first, first_marker = bench(tmp_path, *options)  # waits in the gated fit until admitted
     lock = tmp_path / "run.lock"
     deadline = time.monotonic() + 300
     while time.monotonic() < deadline and not (lock.exists() and lock.read_text().strip()):
@@ -172,6 +178,7 @@ def test_second_run_into_the_same_out_is_refused_naming_the_first(tmp_path):
         f"writing into {tmp_path}; wait for it to finish or use another --out directory"
     )
     assert_all_gone(second_marker)
+    admit(tmp_path / "gate", 1)
     _, stderr = first.communicate(timeout=900)
     assert first.returncode == 0, stderr
     assert_all_gone(first_marker)

@@ -71,7 +71,7 @@ class Session:
         deadline = time.monotonic() + TIMEOUT
         while time.monotonic() < deadline:
             assert self.error is None, self.error
-            active = self.teacher._active
+            active = self.teacher.keyframe
             if active is not None and active.index == index:
                 return active
             time.sleep(0.05)
@@ -89,10 +89,10 @@ class Session:
         handle the frames before the page goes away.
         """
         with connect(self.uri, subprotocols=[f"viser-v{viser.__version__}"]) as page:
-            for frame in (CAMERA_MESSAGE, *frames):
-                page.send(frame)
-            deadline = time.monotonic() + 0.3
             try:
+                for frame in (CAMERA_MESSAGE, *frames):
+                    page.send(frame)
+                deadline = time.monotonic() + 0.3
                 while (left := deadline - time.monotonic()) > 0:
                     page.recv(timeout=left)  # the scene the server sends the page
             except TimeoutError:
@@ -100,6 +100,13 @@ class Session:
             except ConnectionClosed:
                 return True
         return False
+
+    def press(self, control, value=True):
+        """Use one of the page's controls as a person does (a nudge: ``moves`` and its name)."""
+        updates = self.teacher.updates
+        self.send(gui(self.teacher.controls[control], value))
+        if control in ("moves", "turns"):
+            assert wait_until(lambda: self.teacher.updates > updates), control
 
     def close(self):
         self.teacher.close()
@@ -197,10 +204,10 @@ def test_a_typed_pose_is_normalized():
 def test_malformed_page_messages_are_rejected_without_harm(session):
     teacher = session.teacher
     session.wait_keyframe(0)
-    session.send(gui(teacher._unchanged, True))
+    session.send(gui(teacher.controls["unchanged"], True))
     keyframe = session.wait_keyframe(1)
     partial = teacher.partial.read_bytes()
-    target = teacher._target.copy()
+    target = teacher.target
     valid = keyframe.attempted + np.array([0.0, 0.01, 0.0, 0, 0, 0, 0])
     q = [float(v) for v in valid[3:]]
     p = [float(v) for v in valid[:3]]
@@ -213,30 +220,36 @@ def test_malformed_page_messages_are_rejected_without_harm(session):
         "position of 2 numbers": gizmo(p[:2], q),
         "position of strings": gizmo(["a", "b", "c"], q),
         "quaternion missing": gizmo(p, None),
-        "unknown nudge": gui(teacher._moves, "DROP TABLE"),
-        "nudge of a list": gui(teacher._moves, [1, 2]),
-        "typed words": gui(teacher._typed, "hello"),
-        "typed 6 numbers": gui(teacher._typed, "0.5 0 0.3 1 0 0"),
-        "typed NaN": gui(teacher._typed, "nan 0 0.3 1 0 0 0"),
-        "typed overflow": gui(teacher._typed, "1e400 0 0.3 1 0 0 0"),
-        "typed 10 000 characters": gui(teacher._typed, "0" * 10_000),
+        "unknown nudge": gui(teacher.controls["moves"], "DROP TABLE"),
+        "nudge of a list": gui(teacher.controls["moves"], [1, 2]),
+        "typed words": gui(teacher.controls["typed"], "hello"),
+        "typed 6 numbers": gui(teacher.controls["typed"], "0.5 0 0.3 1 0 0"),
+        "typed NaN": gui(teacher.controls["typed"], "nan 0 0.3 1 0 0 0"),
+        "typed overflow": gui(teacher.controls["typed"], "1e400 0 0.3 1 0 0 0"),
+        "typed 10 000 characters": gui(teacher.controls["typed"], "0" * 10_000),
         "unknown element": viser_message(
             type="GuiUpdateMessage", uuid="nope", updates={"value": 1}
         ),
-        "unknown property": gui(teacher._confirm, True, prop="no_such_property"),
+        "unknown property": gui(teacher.controls["confirm"], True, prop="no_such_property"),
         "not msgpack": b"\xc1\xff garbage",
         "unknown message type": viser_message(type="FormatDiskMessage", disk="/"),
         "text frame": "TransformControlsUpdateMessage",
     }
     assert len(malformed) == 20
+    # Each frame is followed by a press of "Back to attempted pose" (the pose shown already):
+    # viser reads a page's frames in order, so once that press is handled, the frame before it
+    # was dropped or handed to the teacher, whose handlers run in a pool.
+    probe = gui(teacher.controls["reset"], True)
     outcome = {}
     for kind, frame in malformed.items():
-        before = teacher.rejections
-        if not session.send(frame):  # a closed connection: viser dropped it, nothing to wait for
-            wait_until(lambda b=before: teacher.rejections > b, timeout=3.0)  # handlers: a pool
+        before, updates = teacher.rejections, teacher.updates
+        if not session.send(frame, probe):  # a closed connection: viser dropped the frame
+            assert wait_until(lambda u=updates: teacher.updates > u), kind
+            if kind not in DROPPED_BY_VISER:
+                assert wait_until(lambda b=before: teacher.rejections > b), kind
         assert session.error is None and session.thread.is_alive(), kind
-        assert teacher._active is not None and teacher._active.index == 1, kind
-        np.testing.assert_array_equal(teacher._target, target, err_msg=kind)
+        assert teacher.keyframe is not None and teacher.keyframe.index == 1, kind
+        np.testing.assert_array_equal(teacher.target, target, err_msg=kind)
         assert teacher.partial.read_bytes() == partial, kind
         outcome[kind] = "rejected" if teacher.rejections == before + 1 else "dropped by viser"
     assert outcome == {
@@ -248,16 +261,16 @@ def test_malformed_page_messages_are_rejected_without_harm(session):
     session.send(gizmo(far, [0.0, 0.0, 1.0, 0.0]))
     assert wait_until(lambda: teacher.updates > updates)
     before = teacher.rejections
-    session.send(gui(teacher._confirm, True))
+    session.send(gui(teacher.controls["confirm"], True))
     assert wait_until(lambda: teacher.rejections > before)
-    assert not teacher._reachable and teacher._active.index == 1
-    assert "unreachable" in teacher._message.content
+    assert not teacher.target_reachable and teacher.keyframe.index == 1
+    assert "unreachable" in teacher.status
     assert teacher.partial.read_bytes() == partial
 
     updates = teacher.updates
     session.send(gizmo(p, q))
     assert wait_until(lambda: teacher.updates > updates)
-    session.send(gui(teacher._confirm, True))
+    session.send(gui(teacher.controls["confirm"], True))
     session.wait_keyframe(2)
     saved = CorrectionMatrix.load(teacher.partial)
     assert len(saved) == 2 and saved.teacher["partial"] and saved.teacher["kind"] == "person"
@@ -270,16 +283,16 @@ def test_a_restarted_session_resumes_from_the_partial_matrix(tmp_path):
     partial = tmp_path / "m.partial.npz"
     first = Session(partial)
     first.wait_keyframe(0)
-    first.teacher._on_nudge("+Z")
-    first.teacher._on_confirm()
+    first.press("moves", "+Z")
+    first.press("confirm")
     first.wait_keyframe(1)
-    first.teacher._on_undo()  # back to keyframe 0: the file holds no answer
+    first.press("undo")  # back to keyframe 0: the file holds no answer
     first.wait_keyframe(0)
     assert not partial.exists()
-    first.teacher._on_nudge("-Z")
-    first.teacher._on_confirm()
+    first.press("moves", "-Z")
+    first.press("confirm")
     first.wait_keyframe(1)
-    first.teacher._on_unchanged()
+    first.press("unchanged")
     first.wait_keyframe(2)
     saved = CorrectionMatrix.load(partial)
     first.close()  # the tab and the server are gone; the answers are not
@@ -293,7 +306,7 @@ def test_a_restarted_session_resumes_from_the_partial_matrix(tmp_path):
         second.wait_keyframe(2)  # keyframes 0 and 1 come from the file
         for index in range(2, len(second.plan.keyframe_times)):
             second.wait_keyframe(index)
-            second.teacher._on_unchanged()
+            second.press("unchanged")
         second.thread.join(timeout=TIMEOUT)
         matrix = second.result
         np.testing.assert_array_equal(matrix.corrected[:2], saved.corrected)

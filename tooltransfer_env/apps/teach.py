@@ -194,6 +194,8 @@ class BrowserTeacher:
         self._answers: list[_Answer] = []
         self._resumed: list[Correction] = []
         self._active: Keyframe | None = None
+        self._target: Array | None = None
+        self._reachable = False
         self._serial = 0
         self.rejections = 0
         """Page inputs rejected so far (malformed or out of range)."""
@@ -218,6 +220,39 @@ class BrowserTeacher:
             raise RuntimeError("the browser teacher's server starts in begin(session)")
         host = self.server.get_host()
         return f"http://{'127.0.0.1' if host == 'localhost' else host}:{self.server.get_port()}"
+
+    @property
+    def keyframe(self) -> Keyframe | None:
+        """The keyframe the page waits for an answer to; None while the arm moves."""
+        return self._active
+
+    @property
+    def target(self) -> Array | None:
+        """The pose Confirm would answer (a copy); None before the first keyframe."""
+        return None if self._target is None else self._target.copy()
+
+    @property
+    def target_reachable(self) -> bool:
+        """Whether the arm reaches :attr:`target` (Confirm refuses a pose it does not)."""
+        return self._reachable
+
+    @property
+    def status(self) -> str:
+        """The page's status line (what was confirmed, rejected or is awaited)."""
+        return self._message.content if self.server is not None else ""
+
+    @property
+    def controls(self) -> dict[str, Any]:
+        """The page's controls by name (viser handles), e.g. for a script driving the page.
+
+        ``moves`` and ``turns`` (button groups, nudges named as in :data:`MOVES` and
+        :data:`TURNS`), ``typed`` (the typed pose), ``reset``, ``confirm``, ``unchanged``,
+        ``undo``; empty before the session has begun.
+        """
+        if self.server is None:
+            return {}
+        names = ("moves", "turns", "typed", "reset", "confirm", "unchanged", "undo")
+        return {name: getattr(self, f"_{name}") for name in names}
 
     def begin(self, session: TeachingSession) -> None:
         """Start the page (once) and draw the session's scene; resume saved answers."""
