@@ -3,6 +3,7 @@
 import mujoco
 import numpy as np
 import pytest
+from joint_limits import within_limits
 
 from tooltransfer_env import assets
 from tooltransfer_env import geometry as geo
@@ -152,7 +153,7 @@ def test_home_is_ready_for_tabletop_work(scene, arm):
     )  # closed
     assert arm.home_gripper_ctrl == scene.actuator_ctrlrange[arm.gripper_actuator, 1]
     np.testing.assert_allclose(arm.home_ctrl, arm.home_qpos)
-    assert arm.within_limits(arm.home_qpos)
+    assert within_limits(arm, arm.home_qpos)
     assert arm_self_contacts(scene, data, arm) == []
     assert data.ncon == 0  # nothing touches the table either
 

@@ -18,7 +18,7 @@ from cell_records import scored
 import tooltransfer_env  # noqa: F401 - registers the ids
 from tooltransfer_env.benchmarks.grid import cli as grid
 from tooltransfer_env.benchmarks.grid.records import CellRecord
-from tooltransfer_env.benchmarks.grid.report import markdown_report, mean_table
+from tooltransfer_env.benchmarks.grid.report import interval_table, markdown_report
 from tooltransfer_env.benchmarks.grid.storage import ResultsDir, exclusive, read_cells
 from tooltransfer_env.corrections import CorrectionMatrix
 from tooltransfer_env.envs.tool_transfer import ToolTransferEnv
@@ -53,8 +53,8 @@ def test_learner_without_a_transform_fails_and_only_ground_truth_is_the_upper_bo
     nan = records["grid_learners:NaNPoses"]
     assert nan.status == "failed" and "returned NaN or inf" in nan.error
     assert "Failed cells (3)" in markdown_report(list(records.values()))
-    table = mean_table(list(records.values()), "within")["mug"]
-    assert {mean for mean, _ in table.values()} == {0.0}  # none of them is scored 1.0
+    table = interval_table(list(records.values()), "within")["mug"]
+    assert {entry.mean for entry in table.values()} == {0.0}  # none of them is scored 1.0
 
 
 # -- 2 (in process; the two-process run is in test_grid_faults.py) -------------------------------
@@ -177,7 +177,8 @@ def test_report_counts_each_cell_once_and_says_so():
     record = scored("hammer/hammer/hammer/mug/no-tf/0", 0.25)
     other = scored("hammer/hammer/hammer/mug/no-tf/1", 0.75)
     records = [record, other, scored(record.key, 1.0), other]
-    assert mean_table(records, "within")["mug"]["no-tf"] == (0.5, 2)
+    entry = interval_table(records, "within")["mug"]["no-tf"]
+    assert (entry.mean, entry.n) == (0.5, 2)
     report = markdown_report(records)
     assert "**2 duplicate record(s) ignored**" in report
     assert "| mug (n=2) | 0.500" in report

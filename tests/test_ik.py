@@ -6,6 +6,7 @@ import xml.etree.ElementTree as ET
 import mujoco
 import numpy as np
 import pytest
+from joint_limits import within_limits
 
 from tooltransfer_env import assets
 from tooltransfer_env import geometry as geo
@@ -45,7 +46,7 @@ def test_reachable_tabletop_targets_are_solved_to_a_millimetre_and_half_a_degree
         assert result.success == (
             position <= ik.position_tolerance and rotation <= ik.rotation_tolerance
         )
-        assert ik.arm.within_limits(result.q)
+        assert within_limits(ik.arm, result.q)
         solved += position <= POSITION_GOAL and rotation <= ROTATION_GOAL
     rate = solved / len(targets)
     print(
@@ -73,7 +74,7 @@ def test_unreachable_target_fails_with_its_errors(ik):
     assert not result.success
     assert result.position_error > 1.0
     assert result.iterations > 0
-    assert ik.arm.within_limits(result.q)
+    assert within_limits(ik.arm, result.q)
 
 
 def test_track_follows_small_moves_cheaply_and_falls_back_when_it_must(model, ik):

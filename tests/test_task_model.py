@@ -13,8 +13,9 @@ from threadpoolctl import threadpool_limits
 
 from tooltransfer_env import geometry as geo
 from tooltransfer_env.cache import CACHE_ENV
+from tooltransfer_env.robot.trajectory import PosePath
 from tooltransfer_env.skills.demos import demonstrate, task_model
-from tooltransfer_env.skills.dmp import TaskModel, keyframe_trajectory
+from tooltransfer_env.skills.dmp import TaskModel
 from tooltransfer_env.skills.plan import Plan
 
 
@@ -28,13 +29,13 @@ def demo_keyframes(k: int = 9):
     return geo.make_pose(positions, quats), np.arange(k) * 1.2
 
 
-def test_keyframe_trajectory_passes_through_keyframes():
+def test_the_demonstration_path_passes_through_its_keyframes():
     poses, times = demo_keyframes()
-    dense_times, dense = keyframe_trajectory(poses, times)
+    path = PosePath(poses[0], poses[1:], np.diff(times))
     for pose, t in zip(poses, times, strict=True):
-        i = int(np.argmin(np.abs(dense_times - t)))
-        assert np.linalg.norm(dense[i, :3] - pose[:3]) < 1e-9
-        assert geo.quat_angle(dense[i, 3:], pose[3:]) < 1e-6
+        reached = path.pose_at(t - times[0])
+        assert np.linalg.norm(reached[:3] - pose[:3]) < 1e-9
+        assert geo.quat_angle(reached[3:], pose[3:]) < 1e-6
 
 
 def test_dmp_reproduces_demonstration_keyframes_within_a_millimetre():

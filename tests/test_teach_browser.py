@@ -9,12 +9,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from listening import listening_addresses
 
 from tooltransfer_env.apps.browser import (
     CHROMIUM,
     TeachPage,
     chromium_page,
-    listening_addresses,
     teach_app,
 )
 from tooltransfer_env.corrections import CorrectionMatrix

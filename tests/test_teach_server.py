@@ -15,12 +15,12 @@ import time
 import numpy as np
 import pytest
 import viser
+from listening import listening_addresses
 from websockets.exceptions import ConnectionClosed
 from websockets.sync.client import connect
 
 from tooltransfer_env.apps.browser import (
     CAMERA_MESSAGE,
-    listening_addresses,
     viser_message,
 )
 from tooltransfer_env.apps.teach import (

@@ -98,20 +98,6 @@ def family_table(records: list[CellRecord], within: bool) -> dict[str, dict[str,
     return table
 
 
-def mean_table(records: list[CellRecord], subset: str) -> dict[str, dict[str, tuple]]:
-    """``{replacement: {learner: (mean, n)}}`` over the records of a subset."""
-    keep = SUBSETS[subset][1]
-    records, _ = unique_cells(records)
-    groups: dict[tuple[str, str], list[float]] = defaultdict(list)
-    for record in records:
-        if keep(record):
-            groups[(record.cell.replacement_tool, record.cell.learner)].append(performance(record))
-    table: dict[str, dict[str, tuple]] = defaultdict(dict)
-    for (tool, learner), values in groups.items():
-        table[tool][learner] = (float(np.mean(values)), len(values))
-    return table
-
-
 def threshold_shares(records: list[CellRecord]) -> dict[str, list[float]]:
     """Per learner, the share of within-task cells at or above each threshold (Fig. 8)."""
     by_learner: dict[str, list[float]] = defaultdict(list)

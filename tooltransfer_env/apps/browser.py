@@ -7,7 +7,6 @@ chromium``) driven by Playwright; Playwright never downloads a browser of its ow
 
 from __future__ import annotations
 
-import ipaddress
 import json
 import os
 import re
@@ -63,22 +62,6 @@ CAMERA_MESSAGE = viser_message(
 """The camera report a page sends on connecting; the server draws nothing before it."""
 _URL = re.compile(r"Correct the keyframes at (http://\S+)")
 _POSE = re.compile(r"pose #(\d+): \[([^\]]*)\]")
-
-
-def listening_addresses(port: int) -> set[str]:
-    """Local addresses of the sockets listening on TCP ``port`` (from /proc/net/tcp*)."""
-    found = set()
-    for table, size in (("/proc/net/tcp", 4), ("/proc/net/tcp6", 16)):
-        lines = Path(table).read_text().splitlines()[1:] if Path(table).exists() else []
-        for line in lines:
-            local, _, state = line.split()[1:4]
-            address, hex_port = local.split(":")
-            if int(hex_port, 16) != port or state != "0A":  # 0A: LISTEN
-                continue
-            raw = bytes.fromhex(address)
-            words = [raw[i : i + 4][::-1] for i in range(0, size, 4)]  # little-endian words
-            found.add(str(ipaddress.ip_address(b"".join(words))))
-    return found
 
 
 @dataclass

@@ -145,9 +145,3 @@ class ArmIndex:
     def name(self, local_name: str) -> str:
         """The model-wide name of an arm element, e.g. ``"tcp"`` → ``"arm/tcp"``."""
         return self.prefix + local_name
-
-    def within_limits(self, q: FloatArray, tolerance: float = 1e-9) -> bool:
-        """Whether arm joint values ``q`` respect the limits of the limited joints."""
-        lower, upper = self.ranges[:, 0] - tolerance, self.ranges[:, 1] + tolerance
-        inside = (q >= lower) & (q <= upper)
-        return bool(np.all(inside | ~self.limited))

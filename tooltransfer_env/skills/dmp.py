@@ -55,13 +55,6 @@ PLAN_PACKAGES = ("movement_primitives", "pytransform3d", "numpy")
 """The packages whose releases can change a plan's floating-point numbers (part of its key)."""
 
 
-def keyframe_trajectory(
-    keyframe_poses: ArrayLike, keyframe_times: ArrayLike, dt: float = DEFAULT_DT
-) -> tuple[Array, Array]:
-    """Dense ``(times, poses)`` through the keyframes: min-jerk position, slerp orientation."""
-    return _dense(*_checked_keyframes(keyframe_poses, keyframe_times), dt)
-
-
 def _dense(poses: Array, times: Array, dt: float) -> tuple[Array, Array]:
     path = PosePath(poses[0], poses[1:], np.diff(times))
     dense_times = np.arange(0.0, path.duration + 0.5 * dt, dt)
