@@ -133,10 +133,9 @@ def test_split_execution_finds_the_stretch_that_breaks_a_cell():
     plan = worker_cache.plan("hook", "spatula", 2, True)
     env = worker_cache.env("hook", "mug", True)
     matrix = CorrectionOracle(env, "spatula").collect(plan, seed=2)
-    cell = {"demo_task": "hook", "source_tool": "spatula", "replacement_tool": "mug", "seed": 2}
-    split = split_execution({**cell, "learner": "best-fit"}, matrix, randomize=True)
+    split = split_execution(scored("hook/spatula/hook/mug/best-fit/2", 0.0), matrix, True)
     assert split.learned_everywhere < 0.85
     assert split.learned_on_corrected >= 0.85 and split.learned_elsewhere >= 0.85
     assert "neither stretch alone, only both together" in split.reason
-    exact = split_execution({**cell, "learner": "ground-truth"}, matrix, randomize=True)
+    exact = split_execution(scored("hook/spatula/hook/mug/ground-truth/2", 1.0), matrix, True)
     assert exact.learned_everywhere == exact.learned_on_corrected == exact.learned_elsewhere >= 0.85

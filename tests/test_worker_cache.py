@@ -1,5 +1,6 @@
 """A grid worker's caches: bounded, and a cache hit or a reused env gives the fresh result."""
 
+import json
 from dataclasses import replace
 
 import numpy as np
@@ -8,6 +9,7 @@ import pytest
 from tooltransfer_env.benchmarks.grid import worker_cache
 from tooltransfer_env.benchmarks.grid.cells import Unit
 from tooltransfer_env.benchmarks.grid.pipeline import Collected, UnitJob, run_unit
+from tooltransfer_env.benchmarks.grid.records import CellRecord
 from tooltransfer_env.corrections.teachers import DEFAULT_TEACHER
 from tooltransfer_env.skills.plan import Plan
 
@@ -40,7 +42,7 @@ def test_plan_digest_sees_one_ulp_of_one_pose():
 
 def _records(job: UnitJob) -> tuple[dict[str, dict], list[Collected]]:
     events = list(run_unit(job))
-    records = {e["key"]: e for e in events if isinstance(e, dict)}
+    records = {e.key: json.loads(e.to_json()) for e in events if isinstance(e, CellRecord)}
     return records, [e for e in events if isinstance(e, Collected)]
 
 

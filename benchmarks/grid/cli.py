@@ -264,7 +264,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         "tools with tools.from_mesh); repeatable",
     )
     args = parser.parse_args(argv)
-    try:  # the lists' form now; their names once --import has registered its tools
+    try:  # the lists' form here, their names in configuration() (after --import)
         cell_selection(args, form_only=True)
     except ValueError as error:
         parser.error(str(error))
