@@ -18,6 +18,7 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass
 
+from tooltransfer_env.corrections.matrix import matrix_file_name
 from tooltransfer_env.validation import check_choice
 
 PROTOCOLS = ("within", "across", "all", "extended", "multi-task")
@@ -25,16 +26,27 @@ PROTOCOLS = ("within", "across", "all", "extended", "multi-task")
 ``multi-task`` (corrections on two tasks, transfer to the third)."""
 TASK_JOINER = "+"
 """Joins a multi-task cell's correction tasks into its ``correction_task``."""
+GROUND_TRUTH = "ground-truth"
+"""The one learner name that gets the demo task's true transform (the upper bound)."""
+TRIALS_MARK = "@trials="
+"""Marks a cell of the trial-and-error track: ``NAME@trials=B``, learner ``NAME`` given a
+:class:`~tooltransfer_env.learners.sandbox.Sandbox` of B practice rollouts."""
+
+
+def trial_learner(name: str) -> tuple[str, int | None]:
+    """A cell's learner name split into the learner and its practice budget (None: no track)."""
+    base, mark, budget = name.partition(TRIALS_MARK)
+    return (base, int(budget)) if mark else (name, None)
+
+
+def with_trials(name: str, budget: int) -> str:
+    """The cell learner name of ``name`` on the trial-and-error track with ``budget``."""
+    return f"{name}{TRIALS_MARK}{budget}"
 
 
 def correction_tasks_of(correction_task: str) -> tuple[str, ...]:
     """The tasks a cell's or unit's ``correction_task`` names (several for multi-task)."""
     return tuple(correction_task.split(TASK_JOINER))
-
-
-def matrix_name(correction_task: str, source_tool: str, replacement_tool: str, seed: int) -> str:
-    """File-name-safe identifier of one task's correction matrix."""
-    return f"{correction_task}_{source_tool}_{replacement_tool}_seed{seed}"
 
 
 @dataclass(frozen=True, order=True)
@@ -63,6 +75,13 @@ class Cell:
         """Whether the corrections came from several tasks (the multi-task protocol)."""
         return len(correction_tasks_of(self.correction_task)) > 1
 
+    @property
+    def matrix_file(self) -> str:
+        """File name of the correction matrix the cell's learner was fitted on (single-task)."""
+        return matrix_file_name(
+            self.correction_task, self.source_tool, self.replacement_tool, self.seed
+        )
+
 
 @dataclass(frozen=True, order=True)
 class Unit:
@@ -81,15 +100,10 @@ class Unit:
         return correction_tasks_of(self.correction_task)
 
     @property
-    def name(self) -> str:
-        """File-name-safe identifier of the unit."""
-        return matrix_name(self.correction_task, self.source_tool, self.replacement_tool, self.seed)
-
-    @property
-    def matrix_names(self) -> tuple[str, ...]:
-        """The identifiers of its correction matrices, one per correction task."""
+    def matrix_files(self) -> tuple[str, ...]:
+        """File names of the unit's correction matrices, one per correction task."""
         return tuple(
-            matrix_name(task, self.source_tool, self.replacement_tool, self.seed)
+            matrix_file_name(task, self.source_tool, self.replacement_tool, self.seed)
             for task in self.correction_tasks
         )
 

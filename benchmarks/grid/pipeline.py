@@ -44,10 +44,11 @@ from tooltransfer_env import geometry as geo
 from tooltransfer_env import tools
 from tooltransfer_env.baselines import GroundTruthTransform, load_learner
 from tooltransfer_env.benchmarks.grid import worker_cache
-from tooltransfer_env.benchmarks.grid.cells import Cell, Unit
+from tooltransfer_env.benchmarks.grid.cells import GROUND_TRUTH, Cell, Unit, trial_learner
+from tooltransfer_env.benchmarks.grid.records import CellRecord, CellSetup, Diagnostics, Outcome
 from tooltransfer_env.corrections import CorrectionMatrix
 from tooltransfer_env.corrections.oracle import CorrectionOracle
-from tooltransfer_env.corrections.structure import structure_columns
+from tooltransfer_env.corrections.structure import correction_structure
 from tooltransfer_env.envs.video import FrameRecorder
 from tooltransfer_env.learners import TransferContext, takes_context, to_jsonable
 from tooltransfer_env.learners.observe import transfer_context
@@ -56,24 +57,6 @@ from tooltransfer_env.learners.view import DEFAULT_LEARNER_INPUTS, learner_view
 from tooltransfer_env.skills.demos import Execution, execute_plan
 from tooltransfer_env.skills.plan import Plan
 from tooltransfer_env.tools.ground_truth import tooltip_similar, true_transform
-
-GROUND_TRUTH = "ground-truth"
-"""The one learner name that gets the demo task's true transform (the upper bound)."""
-TRIALS_MARK = "@trials="
-"""Marks a cell of the trial-and-error track: ``NAME@trials=B``, learner ``NAME`` given a
-:class:`~tooltransfer_env.learners.sandbox.Sandbox` of B practice rollouts."""
-
-
-def trial_learner(name: str) -> tuple[str, int | None]:
-    """A cell's learner name split into the learner and its practice budget (None: no track)."""
-    base, mark, budget = name.partition(TRIALS_MARK)
-    return (base, int(budget)) if mark else (name, None)
-
-
-def with_trials(name: str, budget: int) -> str:
-    """The cell learner name of ``name`` on the trial-and-error track with ``budget``."""
-    return f"{name}{TRIALS_MARK}{budget}"
-
 
 _MIN_QUAT_NORM = 1e-6
 VIDEO_SIZE = (240, 320)
@@ -212,25 +195,24 @@ def tooltip_error(
     return TooltipError(at_keyframes, float(distance[worst]), float(plan.times[worst]))
 
 
-def _diagnostics(transform: Any) -> Any:
-    """A transform's diagnostics as JSON-ready data (a user's transform may have none)."""
+def _diagnostics(transform: Any) -> Diagnostics:
+    """A transform's diagnostics as a JSON object (a user's transform may have none).
+
+    Diagnostics that are not JSON are kept as their ``repr`` under ``"unserializable"``, and
+    JSON that is not an object under ``"value"``.
+    """
     diagnostics = to_jsonable(getattr(transform, "diagnostics", {}))
     try:
         json.dumps(diagnostics, allow_nan=False)
     except (TypeError, ValueError):
-        return {"unserializable": repr(diagnostics)[:500]}
-    return diagnostics
+        return Diagnostics({"unserializable": repr(diagnostics)[:500]})
+    return Diagnostics(diagnostics if isinstance(diagnostics, dict) else {"value": diagnostics})
 
 
-def _record(cell: Cell, **fields: Any) -> dict[str, Any]:
-    base = {"key": cell.key, **vars(cell), "within": cell.within}
-    return to_jsonable({**base, **fields})
-
-
-def failed_records(job: UnitJob, keys: Iterable[str], reason: str) -> list[dict[str, Any]]:
+def failed_records(job: UnitJob, keys: Iterable[str], reason: str) -> list[CellRecord]:
     """Failed records of the unit's cells named by ``keys`` (made where a worker was lost)."""
     cells = {cell.key: cell for cell in job.unit.cells()}
-    return [_record(cells[key], status="failed", error=reason) for key in keys]
+    return [CellRecord(cells[key], error=reason) for key in keys]
 
 
 @dataclass(frozen=True)
@@ -261,7 +243,7 @@ class Collected:
     """Which of the unit's correction tasks it is for."""
 
 
-Event = Guard | Collected | dict[str, Any]
+Event = Guard | Collected | CellRecord
 """What a unit yields: guards around learner code, its new correction matrix, and one record
 per finished cell."""
 
@@ -466,7 +448,7 @@ def _run_unit(job: UnitJob) -> Iterator[Event]:
         matrices.append(matrix)
         corrections_s += seconds
     matrix = pooled(matrices)
-    structure = structure_columns(matrix)
+    structure = correction_structure(matrix)
     # Rows whose teacher pose the arm could not reach (None: a matrix saved without the flag).
     unreachable = None if matrix.reachable is None else int((~matrix.reachable).sum())
     views = [learner_view(m, job.learner_inputs) for m in matrices]
@@ -495,25 +477,25 @@ def _run_unit(job: UnitJob) -> Iterator[Event]:
                 fit = _Fit(GroundTruthTransform(true_offset, "demo task").fit(matrix), 0.0, None)
             else:
                 fit = task_fits[cell.learner]
-            common = {
-                "teacher": job.teacher,
-                "learner_inputs": job.learner_inputs,
-                "tooltip_similar": similar,
-                "fit_s": fit.seconds,
-                "corrections_s": corrections_s,
-                "corrections_total": len(matrix),
-                "corrections_unreachable": unreachable,
-                **structure,
-            }
+            setup = CellSetup(
+                teacher=job.teacher,
+                tooltip_similar=bool(similar),
+                fit_s=fit.seconds,
+                corrections_s=corrections_s,
+                learner_inputs=job.learner_inputs,
+                corrections_total=len(matrix),
+                corrections_unreachable=unreachable,
+                structure=structure,
+            )
             if fit.error is not None:
-                yield _record(cell, status="failed", error=fit.error, **common)
+                yield CellRecord(cell, error=fit.error, setup=setup)
                 continue
             start = time.perf_counter()
             yield Guard((cell.key,), f"apply() of learner {cell.learner!r}")
             applied, error = _apply(fit.transform, plan.poses.copy(), cell.learner)
             yield RETURNED
             if applied is None:
-                yield _record(cell, status="failed", error=error, **common)
+                yield CellRecord(cell, error=error, setup=setup)
                 continue
             transformed = plan.with_poses(applied)
             video = job.videos.get(cell.key)
@@ -523,7 +505,6 @@ def _run_unit(job: UnitJob) -> Iterator[Event]:
                 )
             else:
                 result = _recorded_execution(job, demo_task, transformed, video)
-                common["video"] = str(video)
             mm, deg = transform_error(applied, plan, true_offset)
             tooltip = tooltip_error(
                 applied,
@@ -531,14 +512,12 @@ def _run_unit(job: UnitJob) -> Iterator[Event]:
                 tools.get(unit.source_tool).tooltip_in_tcp(demo_task),
                 tools.get(unit.replacement_tool).tooltip_in_tcp(demo_task),
             )
-            yield _record(
-                cell,
-                status="ok",
-                score=result.score,
-                performance=result.performance,
-                success=result.success,
-                steps=result.steps,
-                tool_contact_share=result.extras.get("tool_contact_share"),
+            share = result.extras.get("tool_contact_share")
+            outcome = Outcome(
+                score=float(result.score),
+                performance=float(result.performance),
+                success=bool(result.success),
+                steps=int(result.steps),
                 diagnostics=_diagnostics(fit.transform),
                 transform_error_mm=mm,
                 transform_error_deg=deg,
@@ -546,5 +525,8 @@ def _run_unit(job: UnitJob) -> Iterator[Event]:
                 tooltip_error_max_mm=tooltip.max_mm,
                 tooltip_error_max_at_s=tooltip.max_at_s,
                 execute_s=time.perf_counter() - start,
-                **common,
+                tool_contact_share=None if share is None else float(share),
+            )
+            yield CellRecord(
+                cell, setup=setup, outcome=outcome, video=None if video is None else str(video)
             )

@@ -26,6 +26,7 @@ from tooltransfer_env.baselines import BUILTIN_LEARNERS, GroundTruthTransform, T
 from tooltransfer_env.benchmarks.perf import SEED, Row
 from tooltransfer_env.corrections import CorrectionMatrix, synthetic
 from tooltransfer_env.learners import Learner
+from tooltransfer_env.tasks import TASKS
 
 LARGE_ROWS = 10_000
 
@@ -96,7 +97,7 @@ def tool_aware_fit_time() -> list[Row]:
 
     learner = ToolAwareTransfer()
     first, build, fit = [], [], []
-    for task in synthetic.TASKS:
+    for task in TASKS:
         for source in tools.SOURCE_TOOLS:
             plan = task_model(demonstrate(task, source, SEED)).plan()
             correction_task = synthetic.TASKS[(synthetic.TASKS.index(task) + 1) % 3]

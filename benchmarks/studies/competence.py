@@ -7,8 +7,9 @@ collects one correction matrix per (task, source tool, replacement tool, seed) f
 (:mod:`tooltransfer_env.corrections.structure`) and prints two markdown tables: performance per
 cell and seed, and the structure of each task's constrained rows - with, for a teacher
 profile, the fixed-point residual its Eq. 3 noise alone would leave on the same rows.  The
-matrices are saved under ``--out`` (``<task>-<source>-<replacement>-<seed>.npz``) for the
-correction figure (:mod:`tooltransfer_env.benchmarks.studies.correction_figure`).
+matrices are saved under ``--out`` as the grid names them
+(``<task>_<source>_<replacement>_seed<seed>.npz``) for the correction figure
+(:mod:`tooltransfer_env.benchmarks.studies.correction_figure`).
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from tqdm import tqdm
 
 from tooltransfer_env import tools
 from tooltransfer_env.benchmarks.grid.intervals import SEED, bootstrap_mean
+from tooltransfer_env.corrections import matrix_file_name
 from tooltransfer_env.corrections.competence import competence
 from tooltransfer_env.corrections.structure import (
     ConstraintStructure,
@@ -39,8 +41,9 @@ from tooltransfer_env.corrections.teachers import (
     load_teacher,
     teacher_settings,
 )
+from tooltransfer_env.selection import FIVE_SEEDS, add_cell_options, cell_selection
+from tooltransfer_env.tasks import TASKS
 from tooltransfer_env.tasks.base import SUCCESS_THRESHOLD
-from tooltransfer_env.validation import choice_list
 
 TASK_CONSTRAINT = {"hook": "orientation", "sweep": "position", "hammer": "position"}
 """The constraint type of each task's constrained keyframes (its waypoints' labels)."""
@@ -61,7 +64,7 @@ class CellResult:
     the teacher is a profile, whose noise is known)."""
 
 
-def within_task_cells(task_names: Sequence[str] = tools.TASKS) -> list[tuple[str, str, str]]:
+def within_task_cells(task_names: Sequence[str] = TASKS) -> list[tuple[str, str, str]]:
     """The 18 (task, source tool, replacement tool) cells, or those of ``task_names``."""
     return list(itertools.product(task_names, tools.SOURCE_TOOLS, tools.REPLACEMENT_TOOLS))
 
@@ -71,7 +74,7 @@ def run_cell(task: str, source: str, replacement: str, seed: int, teacher: str, 
     with threadpool_limits(limits=1):
         result = competence(task, source, replacement, seed, teacher)
     if out is not None:
-        result.matrix.save(out / f"{task}-{source}-{replacement}-{seed}.npz")
+        result.matrix.save(out / matrix_file_name(task, source, replacement, seed))
     constraint = TASK_CONSTRAINT[task]
     structure = {entry.constraint: entry for entry in correction_structure(result.matrix)}
     floor = float("nan")
@@ -179,7 +182,7 @@ def structure_intervals_table(results: list[CellResult]) -> str:
 
 def _tasks_of(results: list[CellResult]) -> list[str]:
     """The tasks that ``results`` hold, in the benchmark's order."""
-    return [task for task in tools.TASKS if any(r.task == task for r in results)]
+    return [task for task in TASKS if any(r.task == task for r in results)]
 
 
 def _interval(values: np.ndarray, seeds: list[int]) -> str:
@@ -203,24 +206,22 @@ def _mean_range(values: np.ndarray) -> str:
 def main(argv: list[str] | None = None) -> None:
     """Command-line entry point."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seeds", default="0,1,2,3,4", help="comma-separated seeds")
-    parser.add_argument(
-        "--tasks",
-        type=choice_list("task", tools.TASKS),
-        default=tools.TASKS,
-        help="comma-separated tasks (default: all)",
-    )
+    add_cell_options(parser, ("seeds", "tasks"), {"seeds": FIVE_SEEDS})
     parser.add_argument(
         "--teacher", default=DEFAULT_TEACHER, help="teacher profile or module:Class"
     )
     parser.add_argument("--workers", type=int, default=1, help="parallel processes (default 1)")
     parser.add_argument("--out", type=Path, default=None, help="directory to save the matrices")
     args = parser.parse_args(argv)
-    seeds = [int(seed) for seed in args.seeds.split(",")]
+    try:
+        selection = cell_selection(args)
+    except ValueError as error:
+        parser.error(str(error))
+    seeds = list(selection.seeds)
     load_teacher(args.teacher)
     if args.out is not None:
         args.out.mkdir(parents=True, exist_ok=True)
-    jobs = [(*cell, seed) for seed in seeds for cell in within_task_cells(args.tasks)]
+    jobs = [(*cell, seed) for seed in seeds for cell in within_task_cells(selection.tasks)]
     with ProcessPoolExecutor(args.workers) as pool:
         futures = [pool.submit(run_cell, *job, args.teacher, args.out) for job in jobs]
         results = []

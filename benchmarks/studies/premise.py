@@ -26,7 +26,9 @@ from tqdm import tqdm
 from tooltransfer_env import tools
 from tooltransfer_env.benchmarks.grid import worker_cache
 from tooltransfer_env.benchmarks.studies.competence import within_task_cells
+from tooltransfer_env.selection import FIVE_SEEDS, add_cell_options, cell_selection
 from tooltransfer_env.skills.demos import execute_plan
+from tooltransfer_env.tasks import TASKS
 
 ALL_TOOLS = tools.SOURCE_TOOLS + tools.REPLACEMENT_TOOLS
 """The built-in tools, sources first."""
@@ -45,7 +47,7 @@ def performance(task: str, planned_with: str, executed_with: str, seed: int) -> 
 
 def own_tool_cells() -> list[tuple[str, str, str]]:
     """(task, tool, tool) for every task and built-in tool."""
-    return [(task, tool, tool) for task in tools.TASKS for tool in ALL_TOOLS]
+    return [(task, tool, tool) for task in TASKS for tool in ALL_TOOLS]
 
 
 def _table(header: list[str], rows: list[list[str]]) -> str:
@@ -58,7 +60,7 @@ def own_tool_table(scores: dict[tuple[str, str, str], list[float]]) -> str:
     """Mean performance over seeds: tasks × tools."""
     rows = [
         [task, *(f"{np.mean(scores[task, tool, tool]):.2f}" for tool in ALL_TOOLS)]
-        for task in tools.TASKS
+        for task in TASKS
     ]
     return _table(["task", *ALL_TOOLS], rows)
 
@@ -68,7 +70,7 @@ def untransformed_table(scores: dict[tuple[str, str, str], list[float]]) -> str:
     replacements = tools.REPLACEMENT_TOOLS
     rows = [
         [task, source, *(f"{np.mean(scores[task, source, r]):.2f}" for r in replacements)]
-        for task, source in itertools.product(tools.TASKS, tools.SOURCE_TOOLS)
+        for task, source in itertools.product(TASKS, tools.SOURCE_TOOLS)
     ]
     cells = {replacement: [] for replacement in tools.REPLACEMENT_TOOLS}
     for (_, _, replacement), values in scores.items():
@@ -97,13 +99,17 @@ def measure(
 def main(argv: list[str] | None = None) -> None:
     """Command-line entry point."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seeds", default="0,1,2,3,4", help="comma-separated seeds")
+    add_cell_options(parser, ("seeds",), {"seeds": FIVE_SEEDS})
     parser.add_argument("--workers", type=int, default=1, help="parallel processes (default 1)")
     args = parser.parse_args(argv)
-    seeds = [int(seed) for seed in args.seeds.split(",")]
-    print(f"Own tool: its DMP plan executed with it, mean over seeds {args.seeds}\n")
+    try:
+        seeds = list(cell_selection(args).seeds)
+    except ValueError as error:
+        parser.error(str(error))
+    shown = ",".join(map(str, seeds))
+    print(f"Own tool: its DMP plan executed with it, mean over seeds {shown}\n")
     print(own_tool_table(measure(own_tool_cells(), seeds, args.workers)))
-    print(f"\nUntransformed: the source plan executed with the replacement, seeds {args.seeds}\n")
+    print(f"\nUntransformed: the source plan executed with the replacement, seeds {shown}\n")
     print(untransformed_table(measure(within_task_cells(), seeds, args.workers)))
 
 

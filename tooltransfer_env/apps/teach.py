@@ -43,7 +43,7 @@ import viser
 from tooltransfer_env import geometry as geo
 from tooltransfer_env import tasks, tools
 from tooltransfer_env.apps.scene_view import SceneView
-from tooltransfer_env.corrections import CorrectionMatrix
+from tooltransfer_env.corrections import CorrectionMatrix, matrix_file_name
 from tooltransfer_env.corrections.oracle import CorrectionOracle
 from tooltransfer_env.corrections.teachers import UNDO, Correction, Keyframe, TeachingSession
 from tooltransfer_env.envs.tool_transfer import WORKSPACE_HIGH, WORKSPACE_LOW, ToolTransferEnv
@@ -194,6 +194,8 @@ class BrowserTeacher:
         self._answers: list[_Answer] = []
         self._resumed: list[Correction] = []
         self._active: Keyframe | None = None
+        self._target: Array | None = None
+        self._reachable = False
         self._serial = 0
         self.rejections = 0
         """Page inputs rejected so far (malformed or out of range)."""
@@ -219,6 +221,39 @@ class BrowserTeacher:
         host = self.server.get_host()
         return f"http://{'127.0.0.1' if host == 'localhost' else host}:{self.server.get_port()}"
 
+    @property
+    def keyframe(self) -> Keyframe | None:
+        """The keyframe the page waits for an answer to; None while the arm moves."""
+        return self._active
+
+    @property
+    def target(self) -> Array | None:
+        """The pose Confirm would answer (a copy); None before the first keyframe."""
+        return None if self._target is None else self._target.copy()
+
+    @property
+    def target_reachable(self) -> bool:
+        """Whether the arm reaches :attr:`target` (Confirm refuses a pose it does not)."""
+        return self._reachable
+
+    @property
+    def status(self) -> str:
+        """The page's status line (what was confirmed, rejected or is awaited)."""
+        return self._message.content if self.server is not None else ""
+
+    @property
+    def controls(self) -> dict[str, Any]:
+        """The page's controls by name (viser handles), e.g. for a script driving the page.
+
+        ``moves`` and ``turns`` (button groups, nudges named as in :data:`MOVES` and
+        :data:`TURNS`), ``typed`` (the typed pose), ``reset``, ``confirm``, ``unchanged``,
+        ``undo``; empty before the session has begun.
+        """
+        if self.server is None:
+            return {}
+        names = ("moves", "turns", "typed", "reset", "confirm", "unchanged", "undo")
+        return {name: getattr(self, f"_{name}") for name in names}
+
     def begin(self, session: TeachingSession) -> None:
         """Start the page (once) and draw the session's scene; resume saved answers."""
         env = session.env
@@ -231,9 +266,10 @@ class BrowserTeacher:
         self._data = mujoco.MjData(env.model)
         self._arm_qpos = env.scene.arm.qpos
         if self.partial is None:
-            self.partial = Path(
-                f"{self._task}_{session.source_tool}_{session.replacement_tool}"
-                f"_seed{session.seed}.partial.npz"
+            self.partial = partial_path(
+                matrix_file_name(
+                    self._task, session.source_tool, session.replacement_tool, session.seed
+                )
             )
         self._answers, self._resumed = [], self._load_partial(session)
         if self.server is None:
@@ -657,7 +693,7 @@ def check_args(args: argparse.Namespace) -> tuple[str, str, str, Path]:
     source, replacement = tools.get(args.source).name, tools.get(args.replacement).name
     check_seed(args.seed)
     # The grid's name for this unit's matrix: it can be dropped into a results directory.
-    out = args.out or Path(f"{task}_{source}_{replacement}_seed{args.seed}.npz")
+    out = args.out or Path(matrix_file_name(task, source, replacement, args.seed))
     check_output_file(out)
     check_port(args.host, args.port)
     return task, source, replacement, out
