@@ -14,6 +14,9 @@ Built-in learners, by the names the benchmark uses (:data:`BUILTIN_LEARNERS`):
 ``part-matching``         :class:`PartMatchingTransfer`: finds the replacement's part that
                           relates to the corrected one as the source's parts relate (takes
                           a ``TransferContext``; fits several tasks' matrices at once)
+``shape-only``            :class:`ToolAwareTransfer` ignoring the corrections: the
+                          replacement's nearest free surface as held, turned onto the
+                          source's contacts (a probe of what the context alone gives)
 ``surface-search``        :class:`SurfaceSearch`: tries the replacement's surfaces on the
                           target task (the trial-and-error track, ``--trials``)
 ``ground-truth``          :class:`GroundTruthTransform`: the true offset - an upper bound,
@@ -61,6 +64,11 @@ def _transfer_by_correction(model: str) -> Callable[[], Learner]:
     return factory
 
 
+def _shape_only() -> Learner:
+    """The shape-only probe: ``ToolAwareTransfer(use_corrections=False)``."""
+    return ToolAwareTransfer(use_corrections=False)
+
+
 BUILTIN_LEARNERS: dict[str, Callable[[], Learner]] = {
     "no-tf": NoTransform,
     "linear": _transfer_by_correction("linear"),
@@ -70,6 +78,7 @@ BUILTIN_LEARNERS: dict[str, Callable[[], Learner]] = {
     "mean-correction": MeanCorrection,
     "tool-aware": ToolAwareTransfer,
     "part-matching": PartMatchingTransfer,
+    "shape-only": _shape_only,
     "surface-search": SurfaceSearch,
     "ground-truth": GroundTruthTransform,
 }

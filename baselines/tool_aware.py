@@ -35,6 +35,11 @@ working surface (inside a hook) is not free in front and is never chosen; rotati
 ``n`` and the place along a flat face are the corrections' (a biased X_c stays biased
 there).
 Never reads tooltip metadata or true transforms: only the corrections and the context.
+
+``shape-only`` (``ToolAwareTransfer(use_corrections=False)``) is the same alignment seeded by
+the identity instead of X_c, within and across tasks: it never looks at the corrections, and
+measures how much of the answer the context alone holds (the replacement as the gripper
+holds it, its free surfaces and the source's contacts).
 """
 
 from __future__ import annotations
@@ -54,6 +59,8 @@ from tooltransfer_env.learners import (
 from .rigid_offset import RigidOffset
 
 LEARNER_NAME = "tool-aware"
+SHAPE_ONLY = "shape-only"
+"""The name of the probe that ignores the corrections (``use_corrections=False``)."""
 FRONT_RADIUS = 0.01
 """Radius (m) of the cylinder in front of a candidate point that must be free of the tool."""
 FRONT_DEPTH = 0.04
@@ -112,13 +119,20 @@ def free_candidates(cloud: ToolObservation) -> np.ndarray:
 
 
 class ToolAwareTransfer:
-    """Seeded by the corrections' rigid offset, aligned by the tools' shapes and the contacts."""
+    """Seeded by the corrections' rigid offset, aligned by the tools' shapes and the contacts.
 
-    def __init__(self) -> None:
+    Args:
+        use_corrections: ``False`` seeds with the identity (the replacement as the gripper
+            holds it) and ignores the corrections, within a task too: the ``shape-only``
+            probe of what the context alone gives.
+    """
+
+    def __init__(self, use_corrections: bool = True) -> None:
         self._offset_learner = RigidOffset()
+        self.use_corrections = bool(use_corrections)
 
     def __repr__(self) -> str:
-        return "ToolAwareTransfer()"
+        return f"ToolAwareTransfer(use_corrections={self.use_corrections})"
 
     def fit(
         self, corrections: CorrectionMatrix, context: TransferContext | None = None
@@ -128,15 +142,19 @@ class ToolAwareTransfer:
         Without a context (a caller of the old ``fit(corrections)`` form) it is X_c.
         """
         corrections = check_corrections(corrections)
-        seed_transform = self._offset_learner.fit(corrections)
-        seed = getattr(seed_transform, "offset", geo.IDENTITY_POSE)
-        seed_fitted = isinstance(seed_transform, RigidOffsetTransform)
-        base = {"learner": LEARNER_NAME, "seed_offset": seed, "seed_fitted": seed_fitted}
+        if self.use_corrections:
+            seed_transform = self._offset_learner.fit(corrections)
+            seed = getattr(seed_transform, "offset", geo.IDENTITY_POSE)
+            seed_fitted = isinstance(seed_transform, RigidOffsetTransform)
+        else:
+            seed, seed_fitted = geo.IDENTITY_POSE, False
+        name = LEARNER_NAME if self.use_corrections else SHAPE_ONLY
+        base = {"learner": name, "seed_offset": seed, "seed_fitted": seed_fitted}
         if context is None:
             return RigidOffsetTransform(
                 seed, {**base, "model": "seed", "reason": "no context given: fit(corrections)"}
             )
-        if context.same_task:
+        if context.same_task and self.use_corrections:
             return RigidOffsetTransform(
                 seed, {**base, "model": "seed", "reason": "corrected on the target task itself"}
             )

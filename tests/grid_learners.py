@@ -150,4 +150,5 @@ class Cheater:
 
         transform = LastCorrection().fit(corrections)
         transform.diagnostics["found"] = sorted(names_found(corrections) | names_found(context))
+        transform.diagnostics["corrected_tasks"] = len(context.corrected_tasks)
         return transform

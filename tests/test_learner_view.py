@@ -68,4 +68,5 @@ def test_a_cheating_learner_finds_no_name_in_what_the_grid_hands_it(tmp_path, mo
         assert record["status"] == "ok", record.get("error")
         assert record["learner_inputs"] == level
         assert record["diagnostics"]["found"] == [], record["key"]
+        assert record["diagnostics"]["corrected_tasks"] == 1  # searched the corrected task too
     assert f"input level `{level}`" in (tmp_path / "report.md").read_text()

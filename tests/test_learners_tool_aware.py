@@ -50,7 +50,7 @@ def test_takes_context_reads_the_signature():
     assert takes_context(_Keyword())
     assert not takes_context(object())  # no fit at all
     assert takes_context(ToolAwareTransfer())
-    context_learners = {"tool-aware", "part-matching", "surface-search"}
+    context_learners = {"tool-aware", "part-matching", "surface-search", "shape-only"}
     assert all(takes_context(load_learner(name)) for name in context_learners)
     assert not any(
         takes_context(load_learner(name))
@@ -269,6 +269,21 @@ def test_no_tooltip_metadata_reaches_a_learner():
             )
             outputs.append(fitted.apply(plan.poses).tobytes())
         assert outputs[0] == outputs[1], name
+
+
+def test_shape_only_ignores_the_corrections_within_a_task_too():
+    """Two matrices that disagree give one transform: the context's, seeded by the identity."""
+    vertices, faces = _box([0.0, 0.0, 0.1], [0.03, 0.03, 0.2])
+    tool = _observation(vertices, faces)
+    contacts = Contacts([[0.0, 0.0, 0.2]] * 3, [[0.0, 0.0, 1.0]] * 3, [1.0, 1.1, 1.2])
+    context = dataclasses.replace(_context(tool, tool, contacts), same_task=True)
+    shape_only = load_learner("shape-only")
+    near = geo.make_pose([0.03, 0.0, 0.02], geo.IDENTITY_QUAT)
+    far = geo.make_pose([-0.2, 0.1, 0.0], geo.IDENTITY_QUAT)
+    fits = [shape_only.fit(_corrections(o, np.random.default_rng(5)), context) for o in (near, far)]
+    assert fits[0].diagnostics["model"] == "working-region"
+    np.testing.assert_array_equal(fits[0].offset, fits[1].offset)
+    assert np.linalg.norm(fits[0].offset[:3]) < 0.01  # the same tool, held alike: ~identity
 
 
 def test_tool_aware_keeps_the_correction_offset_within_a_task():
