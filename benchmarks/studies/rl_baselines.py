@@ -317,6 +317,7 @@ def page(
         "| training wall time | steps/s |",
         "|---|---|---:|---:|---:|---:|---:|---:|",
     ]
+    algorithms = {(c.env_id, c.seed): c.algorithm for c in configs}
     for identifier in _ordered(runs):
         row = random_rows[identifier]
         lines.append(
@@ -328,7 +329,8 @@ def page(
             best = max(evaluations, key=lambda e: (e.success, e.performance))
             rate = last.steps / last.train_seconds if last.train_seconds else 0.0
             lines.append(
-                f"| {identifier} | PPO seed {seed} | {last.steps:,} | {last.success:.0%} "
+                f"| {identifier} | {algorithms[identifier, seed]} seed {seed} | {last.steps:,} "
+                f"| {last.success:.0%} "
                 f"| {last.performance:.3f} | {best.success:.0%} ({best.steps:,}) "
                 f"| {last.train_seconds / 60:.1f} min | {rate:.0f} |"
             )
@@ -356,7 +358,7 @@ def figure(
             axis = axes[line][column]
             for seed, evaluations in sorted(runs[identifier].items()):
                 steps = [e.steps for e in evaluations]
-                axis.plot(steps, [getattr(e, name) for e in evaluations], label=f"PPO seed {seed}")
+                axis.plot(steps, [getattr(e, name) for e in evaluations], label=f"seed {seed}")
             axis.axhline(random_value, linestyle="--", color="gray", label="random policy")
             axis.set_ylim(-0.03, 1.03)
             axis.grid(alpha=0.3)
