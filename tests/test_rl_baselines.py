@@ -64,7 +64,7 @@ def test_a_still_policy_scores_nothing_and_the_same_seeds_give_the_same_figures(
     env = gym.make(HAMMER)
     still = lambda observation: np.zeros(6)  # noqa: E731
     first = evaluate(env, still, [1000, 1001])
-    assert first == (0.0, 0.0)
+    assert (first.success, first.performance, first.working_share) == (0.0, 0.0, 0.0)
     pushes = lambda observation: np.array([0.3, 0.0, -0.4, 0.0, 0.0, 0.0])  # noqa: E731
     assert evaluate(env, pushes, [1000, 1001]) == evaluate(env, pushes, [1000, 1001])
 
@@ -74,13 +74,14 @@ def test_a_killed_run_continues_from_its_checkpoint_without_a_torn_or_repeated_l
     assert [e.steps for e in evaluations] == [0, 200, 400]
     log = tmp_path / "Hammer-Mug-v1-seed0.jsonl"
     lines = log.read_text().splitlines()
-    # Killed after the checkpoint at 400 and before its line, mid-way through writing it:
+    # Killed after the checkpoint at 400, mid-way through writing its line:
     log.write_text("\n".join(lines[:2]) + "\n" + lines[2][:25])
     continued = train_run(_config(600), tmp_path, RandomLearner, _Progress())
     assert [e.steps for e in continued] == [0, 200, 400, 600]
     assert [e.steps for e in read_evaluations(log)] == [0, 200, 400, 600]
     assert continued[:2] == evaluations[:2]
-    assert continued[-1].train_seconds >= evaluations[-1].train_seconds
+    seconds = [e.train_seconds for e in continued]
+    assert seconds == sorted(seconds)
 
 
 def test_the_report_puts_the_random_policy_beside_each_run_and_draws_the_curves(tmp_path):
@@ -91,7 +92,7 @@ def test_the_report_puts_the_random_policy_beside_each_run_and_draws_the_curves(
     )
     text = page.read_text()
     assert text.startswith("Command: `test`")
-    assert "| ToolTransfer/Hammer-Mug-v1 | random | - | 0% |" in text
+    assert "| ToolTransfer/Hammer-Mug-v1 | random | - | 0% | 0.000 | - |" in text
     assert "| ToolTransfer/Hammer-Mug-v1 | random seed 0 | 200 |" in text
     assert figure.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 

@@ -21,10 +21,11 @@ PPO keeps a 500k-step run within about 15 minutes of one core.
 **Seeds.** ``PPO(seed=k)`` seeds the policy's weights and sampling (torch, numpy, Python) and
 the training envs (env ``j`` reset with ``k + j`` first); the evaluation seeds are fixed.
 
-**Interrupted runs.** After each evaluation the model is saved (``OUT/<run>.zip``, replaced
-atomically) before its JSON line is appended; a new call with the same ``--out`` continues
-each run from its checkpoint and drops a torn last line. A continued run is not bit-identical
-to an uninterrupted one (its rollout restarts from fresh episodes).
+**Interrupted runs.** Each evaluation saves the model (``OUT/<run>.zip``, replaced atomically)
+and then appends its JSON line; a new call with the same ``--out`` continues each run from its
+checkpoint, drops a torn last line and evaluates the checkpoint again if its line is missing
+(the training time of that interval is then not counted). A continued run is not bit-identical
+to an uninterrupted one (its rollouts restart from fresh episodes).
 
 Training needs the ``rl`` extra (``pip install -e ".[rl]"``; on a machine without a GPU
 install a CPU build of torch first). Training uses one torch thread and ``--envs`` training
@@ -109,6 +110,8 @@ class Evaluation:
     """Wall time spent training up to here (evaluations excluded)."""
     eval_seconds: float
     """Wall time spent evaluating up to here."""
+    working_share: float
+    """Mean final ``info["working_contact_share"]``."""
 
 
 @dataclass(frozen=True)
@@ -134,17 +137,29 @@ def run_name(identifier: str, seed: int) -> str:
     return f"{identifier.split('/')[-1]}-seed{seed}"
 
 
-def evaluate(env: gym.Env, policy: Policy, seeds: Sequence[int]) -> tuple[float, float]:
-    """Success rate at episode end and mean final performance of ``policy`` on seeded episodes."""
-    successes, performances = [], []
+@dataclass(frozen=True)
+class Scores:
+    """A policy's episodes on the evaluation seeds, at each episode's last step."""
+
+    success: float
+    """Share of the episodes that end with ``info["success"]``."""
+    performance: float
+    """Mean ``info["performance"]``."""
+    working_share: float
+    """Mean ``info["working_contact_share"]``: how much of the work the tool's working face did."""
+
+
+def evaluate(env: gym.Env, policy: Policy, seeds: Sequence[int]) -> Scores:
+    """``policy``'s scores on one episode per seed (``env.reset(seed=seed)``)."""
+    ends = []
     for seed in seeds:
         observation, _ = env.reset(seed=seed)
         terminated = truncated = False
         while not (terminated or truncated):
             observation, _, terminated, truncated, info = env.step(policy(observation))
-        successes.append(bool(info["success"]))
-        performances.append(float(info["performance"]))
-    return float(np.mean(successes)), float(np.mean(performances))
+        ends.append((info["success"], info["performance"], info["working_contact_share"]))
+    success, performance, share = np.mean(np.array(ends, dtype=float), axis=0)
+    return Scores(float(success), float(performance), float(share))
 
 
 def read_evaluations(path: Path) -> list[Evaluation]:
@@ -199,28 +214,31 @@ def train_run(
     while True:
         if not evaluations or evaluations[-1].steps < learner.steps:
             start = time.perf_counter()
-            success, performance = evaluate(env, learner.act, seeds)
+            scores = evaluate(env, learner.act, seeds)
             eval_seconds += time.perf_counter() - start
             evaluation = Evaluation(
                 config.env_id,
                 config.seed,
                 learner.steps,
-                success,
-                performance,
+                scores.success,
+                scores.performance,
                 config.eval_episodes,
                 round(train_seconds, 2),
                 round(eval_seconds, 2),
+                scores.working_share,
             )
+            learner.save(checkpoint)
             _append(log, evaluation)
             evaluations.append(evaluation)
-            progress.set_postfix(success=f"{success:.2f}", performance=f"{performance:.2f}")
+            progress.set_postfix(
+                success=f"{scores.success:.2f}", performance=f"{scores.performance:.2f}"
+            )
         if learner.steps >= config.steps:
             break
         target = min(config.steps, (learner.steps // config.eval_every + 1) * config.eval_every)
         start = time.perf_counter()
         learner.learn(target - learner.steps, progress.update)
         train_seconds += time.perf_counter() - start
-        learner.save(checkpoint)
     env.close()
     return evaluations
 
@@ -310,19 +328,21 @@ def page(
         f"policy on {first.eval_episodes} episodes, reset seeds {first.eval_first_seed}-"
         f"{first.eval_first_seed + first.eval_episodes - 1}; the random policy "
         '(`action_space.sample()`) on the same seeds. Success: `info["success"]` at the '
-        "episode's last step; performance: the mean final `performance`; best: the highest "
-        "evaluation's success and its steps.",
+        "episode's last step; performance: the mean final `performance`; working share: the "
+        'mean final `info["working_contact_share"]`, the share of the contact impulse on the '
+        "task objects that the tool's working face delivered (success needs 0.5); best: the "
+        "highest evaluation's success and its steps.",
         "",
-        "| env id | policy | steps | success | performance | best success (at steps) "
-        "| training wall time | steps/s |",
-        "|---|---|---:|---:|---:|---:|---:|---:|",
+        "| env id | policy | steps | success | performance | working share "
+        "| best success (at steps) | training wall time | steps/s |",
+        "|---|---|---:|---:|---:|---:|---:|---:|---:|",
     ]
     algorithms = {(c.env_id, c.seed): c.algorithm for c in configs}
     for identifier in _ordered(runs):
         row = random_rows[identifier]
         lines.append(
             f"| {identifier} | random | - | {row.rate('success'):.0%} "
-            f"| {row.performance:.3f} | - | - | - |"
+            f"| {row.performance:.3f} | - | - | - | - |"
         )
         for seed, evaluations in sorted(runs[identifier].items()):
             last = evaluations[-1]
@@ -331,7 +351,8 @@ def page(
             lines.append(
                 f"| {identifier} | {algorithms[identifier, seed]} seed {seed} | {last.steps:,} "
                 f"| {last.success:.0%} "
-                f"| {last.performance:.3f} | {best.success:.0%} ({best.steps:,}) "
+                f"| {last.performance:.3f} | {last.working_share:.2f} "
+                f"| {best.success:.0%} ({best.steps:,}) "
                 f"| {last.train_seconds / 60:.1f} min | {rate:.0f} |"
             )
     return "\n".join(lines) + "\n"
