@@ -7,16 +7,19 @@ each ``--ids`` (default: one replacement tool per task, the mug) for each ``--se
 deterministic policy plays ``--eval-episodes`` episodes, episode ``i`` reset with seed
 ``EVAL_FIRST_SEED + i``; the evaluation's share of episodes that end a success
 (``info["success"]`` at the last step) and mean final ``performance`` are one JSON line of
-``OUT/<task>-<tool>-seed<k>.jsonl``. The random policy plays the same seeded episodes through
-:mod:`~tooltransfer_env.benchmarks.studies.random_policy`, and ``--figures-only`` turns the saved
-evaluations into a Markdown page and a figure (success and performance against env steps, one
-column per task, a line per seed, the random policy dashed).
+``OUT/<Task>-<Tool>-v1-seed<k>.jsonl``, with the mean final ``working_contact_share`` (how much
+of the work the tool's working face did, which success needs). The random policy plays the
+same seeded episodes through :mod:`~tooltransfer_env.benchmarks.studies.random_policy`, and
+``--figures-only`` turns the saved evaluations into a Markdown page and a figure (success and
+performance against env steps, one column per task, a line per seed, the random policy
+dashed).
 
-**Why PPO.** The action is a 6-D continuous ``ee_delta`` step, which PPO and SAC both handle.
-An env step costs 0.5-1.4 ms here and the budget is up to 500k steps per run on one core:
-PPO's update costs a few epochs over each 4096-step rollout, SAC's one gradient step of a
-256×256 network per env step, which on one CPU thread is several times the env step itself.
-PPO keeps a 500k-step run within about 15 minutes of one core.
+**Why PPO.** The action is a 6-D continuous ``ee_delta`` step, which PPO and SAC both handle;
+the budget is up to 500k env steps per run on one CPU core, and an env step costs 0.5-1.4 ms.
+SAC takes a gradient step of its 256×256 networks per env step: SB3's SAC trains Hammer-Mug at
+about 50 env steps/s on one torch thread, 500k steps in almost 3 hours. PPO updates once per
+4096-step rollout (10 epochs of 64-step minibatches) and trains at 500-1000 env steps/s, 500k
+steps in 8-17 minutes.
 
 **Seeds.** ``PPO(seed=k)`` seeds the policy's weights and sampling (torch, numpy, Python) and
 the training envs (env ``j`` reset with ``k + j`` first); the evaluation seeds are fixed.
@@ -55,8 +58,8 @@ from tooltransfer_env.provenance import commit, header, versions
 from tooltransfer_env.validation import choice_list
 
 DEFAULT_IDS = (env_id("hammer", "mug"), env_id("sweep", "mug"), env_id("hook", "mug"))
-"""One replacement tool per task, the mug (the paper's replacement tool with the most distinct
-shape: its tooltip is its rim, far from the hand)."""
+"""One replacement tool per task, the mug: of the two replacement tools the one least like the
+source tools (a hollow cylinder held by its loop handle, working with its rim or its base)."""
 DEFAULT_STEPS = 500_000
 """Env steps per run."""
 EVAL_FIRST_SEED = 1000
