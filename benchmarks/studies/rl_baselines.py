@@ -1,25 +1,25 @@
 """PPO on the dense reward of each task: learning curves against the random policy.
 
-``python -m tooltransfer_env.benchmarks.studies.rl_baselines --out results/rl`` trains
-Stable-Baselines3's PPO (``MlpPolicy``, SB3's default hyperparameters) on the dense reward of
-each ``--ids`` (default: one replacement tool per task, the mug) for each ``--seeds``, up to
-``--steps`` env steps. Every ``--eval-every`` steps (and before the first update) the
-deterministic policy plays ``--eval-episodes`` episodes, episode ``i`` reset with seed
-``EVAL_FIRST_SEED + i``; the evaluation's share of episodes that end a success
-(``info["success"]`` at the last step) and mean final ``performance`` are one JSON line of
-``OUT/<Task>-<Tool>-v1-seed<k>.jsonl``, with the mean final ``working_contact_share`` (how much
-of the work the tool's working face did, which success needs). The random policy plays the
-same seeded episodes through :mod:`~tooltransfer_env.benchmarks.studies.random_policy`, and
-``--figures-only`` turns the saved evaluations into a Markdown page and a figure (success and
-performance against env steps, one column per task, a line per seed, the random policy
+``python -m tooltransfer_env.benchmarks.studies.rl_baselines --out results/rl-baselines``
+trains Stable-Baselines3's PPO (``MlpPolicy``, SB3's default hyperparameters) on the dense
+reward of each ``--ids`` (default: one replacement tool per task, the mug) for each
+``--seeds``, up to ``--steps`` env steps. Every ``--eval-every`` steps (and before the first
+update) the deterministic policy plays ``--eval-episodes`` episodes, episode ``i`` reset with
+seed ``EVAL_FIRST_SEED + i``; the evaluation's share of episodes that end a success
+(``info["success"]`` at the last step), mean final ``performance`` and mean final
+``working_contact_share`` (how much of the work the tool's working face did, which success
+needs) are one JSON line of ``OUT/<Task>-<Tool>-v1-seed<k>.jsonl``. The random policy plays
+the same seeded episodes through :mod:`~tooltransfer_env.benchmarks.studies.random_policy`,
+and ``--figures-only`` turns the saved evaluations into a Markdown page and a figure (success
+and performance against env steps, one column per task, a line per seed, the random policy
 dashed).
 
 **Why PPO.** The action is a 6-D continuous ``ee_delta`` step, which PPO and SAC both handle;
 the budget is up to 500k env steps per run on one CPU core, and an env step costs 0.5-1.4 ms.
 SAC takes a gradient step of its 256×256 networks per env step: SB3's SAC trains Hammer-Mug at
 about 50 env steps/s on one torch thread, 500k steps in almost 3 hours. PPO updates once per
-4096-step rollout (10 epochs of 64-step minibatches) and trains at 500-1000 env steps/s, 500k
-steps in 8-17 minutes.
+rollout (2048 steps per training env; 10 epochs of 64-step minibatches) and trains at
+500-1000 env steps/s, 500k steps in 8-17 minutes.
 
 **Seeds.** ``PPO(seed=k)`` seeds the policy's weights and sampling (torch, numpy, Python) and
 the training envs (env ``j`` reset with ``k + j`` first); the evaluation seeds are fixed.
