@@ -496,6 +496,7 @@ def main(argv: list[str] | None = None, make_learner: LearnerFactory | None = No
         learner_factory = make_learner or ppo_factory(args.envs)
         args.out.mkdir(parents=True, exist_ok=True)
         runs = [(i, s) for i in args.ids for s in args.seeds]
+        recorded, made_by = versions().as_dict(), commit()  # the code this process loaded
         with tqdm(total=len(runs) * args.steps, unit="step", smoothing=0.05) as progress:
             for identifier, seed in runs:
                 progress.set_description(run_name(identifier, seed))
@@ -509,8 +510,8 @@ def main(argv: list[str] | None = None, make_learner: LearnerFactory | None = No
                     args.envs,
                     "PPO" if make_learner is None else "custom",
                     command,
-                    versions().as_dict(),
-                    commit(),
+                    recorded,
+                    made_by,
                     os.cpu_count() or 1,
                 )
                 train_run(config, args.out, learner_factory, progress)
