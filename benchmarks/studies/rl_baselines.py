@@ -334,7 +334,7 @@ def page(
         "episode's last step; performance: the mean final `performance`; working share: the "
         'mean final `info["working_contact_share"]`, the share of the contact impulse on the '
         "task objects that the tool's working face delivered (success needs 0.5); best: the "
-        "highest evaluation's success and its steps.",
+        "highest evaluation's success and, if above 0, its steps.",
         "",
         "| env id | policy | steps | success | performance | working share "
         "| best success (at steps) | training wall time | steps/s |",
@@ -351,11 +351,12 @@ def page(
             last = evaluations[-1]
             best = max(evaluations, key=lambda e: (e.success, e.performance))
             rate = last.steps / last.train_seconds if last.train_seconds else 0.0
+            at = f" ({best.steps:,})" if best.success else ""
             lines.append(
                 f"| {identifier} | {algorithms[identifier, seed]} seed {seed} | {last.steps:,} "
                 f"| {last.success:.0%} "
                 f"| {last.performance:.3f} | {last.working_share:.2f} "
-                f"| {best.success:.0%} ({best.steps:,}) "
+                f"| {best.success:.0%}{at} "
                 f"| {last.train_seconds / 60:.1f} min | {rate:.0f} |"
             )
     return "\n".join(lines) + "\n"
