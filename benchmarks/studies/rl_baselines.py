@@ -372,6 +372,7 @@ def figure(
 
     matplotlib.use("Agg")  # files only; never a window
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import FuncFormatter
 
     ids = _ordered(runs)
     fig, axes = plt.subplots(2, len(ids), figsize=(4 * len(ids), 5.5), sharex="col", squeeze=False)
@@ -386,6 +387,7 @@ def figure(
                 axis.plot(steps, [getattr(e, name) for e in evaluations], label=f"seed {seed}")
             axis.axhline(random_value, linestyle="--", color="gray", label="random policy")
             axis.set_ylim(-0.03, 1.03)
+            axis.xaxis.set_major_formatter(FuncFormatter(lambda x, _: f"{x / 1000:g}k"))
             axis.grid(alpha=0.3)
             axis.set_ylabel(name)
             if line == 0:
