@@ -55,7 +55,8 @@ from tqdm import tqdm
 from tooltransfer_env.benchmarks.studies import random_policy
 from tooltransfer_env.envs import ENV_IDS, env_id
 from tooltransfer_env.provenance import commit, header, versions
-from tooltransfer_env.validation import choice_list
+from tooltransfer_env.selection import split_names
+from tooltransfer_env.validation import check_choice
 
 DEFAULT_IDS = (env_id("hammer", "mug"), env_id("sweep", "mug"), env_id("hook", "mug"))
 """One replacement tool per task, the mug: of the two replacement tools the one least like the
@@ -425,6 +426,14 @@ def _positive(text: str) -> int:
     return value
 
 
+def _ids(text: str) -> tuple[str, ...]:
+    """``--ids``: registered env ids, comma-separated (the error lists the valid ones)."""
+    try:
+        return tuple(check_choice("env id", name, ENV_IDS) for name in split_names(text))
+    except ValueError as error:
+        raise argparse.ArgumentTypeError(str(error)) from None
+
+
 def _seeds(text: str) -> tuple[int, ...]:
     try:
         seeds = tuple(int(part) for part in text.split(","))
@@ -465,7 +474,7 @@ def parser() -> argparse.ArgumentParser:
     )
     result.add_argument(
         "--ids",
-        type=choice_list("env id", ENV_IDS),
+        type=_ids,
         default=DEFAULT_IDS,
         help="comma-separated registered ids, trained in this order",
     )
