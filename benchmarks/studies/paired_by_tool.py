@@ -2,7 +2,8 @@
 
 ``python -m tooltransfer_env.benchmarks.studies.paired_by_tool RESULTS_DIR --learner
 part-matching --reference rigid-offset`` prints, for a finished grid run, a Markdown table
-with one row per replacement tool (and one for all of them) and a column each for the
+with one row per replacement tool (per family for generated tools, the extended protocol; and
+one for all of them) and a column each for the
 within-task, across-task and multi-task cells present: the mean over cells of the learner's
 performance minus the reference's on the same cell, with a bootstrap 95 % interval that
 resamples seeds (cells, with one seed), as the report's paired table does.  The table opens
@@ -20,6 +21,7 @@ from tooltransfer_env.benchmarks.grid.curves import paired_difference
 from tooltransfer_env.benchmarks.grid.records import CellRecord
 from tooltransfer_env.benchmarks.grid.storage import CONFIG_FILE, read_run, unique_cells
 from tooltransfer_env.provenance import header
+from tooltransfer_env.tools.families import family_of
 
 KINDS = {
     "within-task": lambda r: report.track(r) == "paper" and r.within,
@@ -29,18 +31,24 @@ KINDS = {
 """The cells a column pairs: the paper's two protocols and the multi-task protocol."""
 
 
+def group(record: CellRecord) -> str:
+    """A row of the table: the replacement tool, or its family if it is generated."""
+    tool = record.cell.replacement_tool
+    return family_of(tool) if report.generated(record) else tool
+
+
 def table(records: Sequence[CellRecord], learner: str, reference: str) -> list[str]:
     """The Markdown table of ``learner`` minus ``reference``, per replacement tool."""
     records = unique_cells(list(records))[0]
     kinds = [kind for kind, keep in KINDS.items() if any(keep(r) for r in records)]
-    tools = sorted({r.cell.replacement_tool for r in records})
+    tools = sorted({group(r) for r in records})
     resample = "seeds" if len({r.cell.seed for r in records}) > 1 else "cells"
     lines = [
         f"| {learner} − {reference} | " + " | ".join(kinds) + " |",
         "|---" * (len(kinds) + 1) + "|",
     ]
     for tool in [*tools, "all"]:
-        chosen = [r for r in records if tool in ("all", r.cell.replacement_tool)]
+        chosen = [r for r in records if tool in ("all", group(r))]
         row = []
         for kind in kinds:
             # paired_difference pairs within-task cells when told ``within``; the multi-task
