@@ -87,14 +87,7 @@ def interval(values: Sequence[float], clusters: Sequence[str] | None = None) -> 
 def interval_table(records: list[CellRecord], subset: str) -> dict[str, dict[str, Interval]]:
     """``{replacement: {learner: Interval}}`` over a subset's records, resampling cells."""
     keep = SUBSETS[subset][1]
-    groups: dict[tuple[str, str], list[float]] = defaultdict(list)
-    for record in unique_cells(records)[0]:
-        if keep(record):
-            groups[(record.cell.replacement_tool, record.cell.learner)].append(performance(record))
-    table: dict[str, dict[str, Interval]] = defaultdict(dict)
-    for (tool, learner), values in groups.items():
-        table[tool][learner] = interval(values)
-    return table
+    return mean_table([record for record in unique_cells(records)[0] if keep(record)])
 
 
 def family_table(records: list[CellRecord], within: bool) -> dict[str, dict[str, Interval]]:
@@ -199,10 +192,34 @@ def mean_table(records: list[CellRecord]) -> dict[str, dict[str, Interval]]:
     groups: dict[tuple[str, str], list[float]] = defaultdict(list)
     for record in records:
         groups[(record.cell.replacement_tool, record.cell.learner)].append(performance(record))
+    return _by_tool(groups)
+
+
+def _by_tool(groups: dict[tuple[str, str], list[float]]) -> dict[str, dict[str, Interval]]:
+    """``{(replacement, column): performances}`` as ``{replacement: {column: Interval}}``."""
     table: dict[str, dict[str, Interval]] = defaultdict(dict)
-    for (tool, learner), values in groups.items():
-        table[tool][learner] = interval(values)
+    for (tool, column), values in groups.items():
+        table[tool][column] = interval(values)
     return table
+
+
+def _tool_table(
+    heading: str, note: str, table: dict[str, dict[str, Interval]], columns: Sequence[str]
+) -> list[str]:
+    """A section of one row per replacement tool and one column each of ``columns``."""
+    lines = [
+        f"## {heading}",
+        "",
+        note,
+        "",
+        "| Replacement | " + " | ".join(columns) + " |",
+        "|---" * (len(columns) + 1) + "|",
+    ]
+    for tool in _ordered(list(table), list(figures.TOOLS)):
+        row = [str(table[tool][c]) if c in table[tool] else "–" for c in columns]
+        count = max(entry.n for entry in table[tool].values())
+        lines.append(f"| {tool} (n={count}) | " + " | ".join(row) + " |")
+    return [*lines, ""]
 
 
 def multi_task_markdown(records: list[CellRecord]) -> list[str]:
@@ -211,20 +228,12 @@ def multi_task_markdown(records: list[CellRecord]) -> list[str]:
     if not chosen:
         return []
     learners = _ordered({r.cell.learner for r in chosen}, [*figures.LEARNERS, "rigid-offset"])
-    table = mean_table(chosen)
-    lines = [
-        "## Multi-task: corrections on two tasks, transferred to the third",
-        "",
+    return _tool_table(
+        "Multi-task: corrections on two tasks, transferred to the third",
         "Learners with `fit_tasks` get the two matrices; every other learner their rows pooled.",
-        "",
-        "| Replacement | " + " | ".join(learners) + " |",
-        "|---" * (len(learners) + 1) + "|",
-    ]
-    for tool in _ordered(list(table), list(figures.TOOLS)):
-        row = [str(table[tool][learner]) if learner in table[tool] else "–" for learner in learners]
-        count = max(entry.n for entry in table[tool].values())
-        lines.append(f"| {tool} (n={count}) | " + " | ".join(row) + " |")
-    return [*lines, ""]
+        mean_table(chosen),
+        learners,
+    )
 
 
 def trials_table(records: list[CellRecord]) -> dict[str, dict[str, Interval]]:
@@ -244,10 +253,7 @@ def trials_table(records: list[CellRecord]) -> dict[str, dict[str, Interval]]:
         place = (cell.demo_task, cell.source_tool, cell.correction_task, cell.replacement_tool)
         if cell.learner == GROUND_TRUTH and (*place, cell.seed) in places:
             groups[(cell.replacement_tool, GROUND_TRUTH)].append(performance(record))
-    table: dict[str, dict[str, Interval]] = defaultdict(dict)
-    for (tool, column), values in groups.items():
-        table[tool][column] = interval(values)
-    return table
+    return _by_tool(groups)
 
 
 def _budget_order(column: str) -> tuple[str, int]:
@@ -261,21 +267,14 @@ def trials_markdown(records: list[CellRecord]) -> list[str]:
     if not table:
         return []
     columns = sorted({c for row in table.values() for c in row}, key=_budget_order)
-    lines = [
-        "## Trial and error: B practice rollouts on the target task",
-        "",
+    return _tool_table(
+        "Trial and error: B practice rollouts on the target task",
         "Not comparable with the tables above: these learners practised with the replacement "
         "tool on the target task (in episodes of their own), which the paper's protocol rules "
         "out.",
-        "",
-        "| Replacement | " + " | ".join(columns) + " |",
-        "|---" * (len(columns) + 1) + "|",
-    ]
-    for tool in _ordered(list(table), list(figures.TOOLS)):
-        row = [str(table[tool][c]) if c in table[tool] else "–" for c in columns]
-        count = max(entry.n for entry in table[tool].values())
-        lines.append(f"| {tool} (n={count}) | " + " | ".join(row) + " |")
-    return [*lines, ""]
+        table,
+        columns,
+    )
 
 
 def markdown_report(
