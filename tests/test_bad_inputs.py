@@ -219,12 +219,12 @@ def test_bad_env_arguments_say_what_was_given(arguments, message):
 
 def test_task_tool_id_refuses_another_tool():
     with pytest.raises(ValueError) as error:
-        gym.make("ToolTransfer/Sweep-Mug-v1", tool="hammer")
+        gym.make("ToolTransfer/Sweep-Mug-v2", tool="hammer")
     assert str(error.value) == (
-        "ToolTransfer/Sweep-Mug-v1 fixes the tool to 'mug'; got tool='hammer'. "
-        "For another tool use ToolTransfer/Sweep-v1 with tool='hammer'"
+        "ToolTransfer/Sweep-Mug-v2 fixes the tool to 'mug'; got tool='hammer'. "
+        "For another tool use ToolTransfer/Sweep-v2 with tool='hammer'"
     )
-    env = gym.make("ToolTransfer/Sweep-Mug-v1", tool="mug")  # repeating the id's tool is fine
+    env = gym.make("ToolTransfer/Sweep-Mug-v2", tool="mug")  # repeating the id's tool is fine
     assert env.spec.kwargs["tool"] == "mug"
     env.close()
 
@@ -252,7 +252,7 @@ _HEADLESS = textwrap.dedent(
         "pixels": lambda: ToolTransferEnv("hook", obs_mode="pixels"),
         "rgb_array": lambda: ToolTransferEnv("hook", render_mode="rgb_array"),
         "human": lambda: ToolTransferEnv("hook", render_mode="human"),
-        "check_env": lambda: check_env(gym.make("ToolTransfer/Hook-v1").unwrapped),
+        "check_env": lambda: check_env(gym.make("ToolTransfer/Hook-v2").unwrapped),
     }
     for name, make in cases.items():
         try:

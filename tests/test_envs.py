@@ -19,7 +19,7 @@ from tooltransfer_env.envs.tool_transfer import DELTA_POSITION, DELTA_ROTATION
 from tooltransfer_env.tasks.base import REWARD_TERMS, SUCCESS_THRESHOLD, WORKING_SHARE_THRESHOLD
 
 PAIR_IDS = [
-    f"ToolTransfer/{t}-{tool}-v1"
+    f"ToolTransfer/{t}-{tool}-v2"
     for t in ("Hook", "Sweep", "Hammer")
     for tool in ("Paintbrush", "Hammer", "Spatula", "Mug", "Scrub-Brush")
 ]
@@ -28,18 +28,18 @@ PAIR_IDS = [
 def test_every_task_and_task_tool_id_is_registered_on_import():
     assert tooltransfer_env.__version__
     expected = {
-        "ToolTransfer/Hook-v1",
-        "ToolTransfer/Sweep-v1",
-        "ToolTransfer/Hammer-v1",
+        "ToolTransfer/Hook-v2",
+        "ToolTransfer/Sweep-v2",
+        "ToolTransfer/Hammer-v2",
         *PAIR_IDS,
     }
     assert set(ENV_IDS) == expected
     assert expected <= set(gym.registry)
-    assert env_id("sweep", "scrub-brush") == "ToolTransfer/Sweep-Scrub-Brush-v1"
-    env = gym.make("ToolTransfer/Sweep-Mug-v1")
+    assert env_id("sweep", "scrub-brush") == "ToolTransfer/Sweep-Scrub-Brush-v2"
+    env = gym.make("ToolTransfer/Sweep-Mug-v2")
     assert env.unwrapped.scene.tool.name == "mug" and env.unwrapped.task.name == "sweep"
     assert env.spec.max_episode_steps == tasks.SweepTask.default_episode_steps
-    assert gym.make("ToolTransfer/Hook-v1", tool="spatula").unwrapped.scene.tool.name == "spatula"
+    assert gym.make("ToolTransfer/Hook-v2", tool="spatula").unwrapped.scene.tool.name == "spatula"
 
 
 @pytest.mark.filterwarnings("ignore:.*Box observation space m.* value is .*infinity")

@@ -88,7 +88,7 @@ def test_same_seed_gives_identical_matrix_and_save_load_is_bit_exact(tmp_path):
     first = oracle_for("hammer", "scrub-brush", "hammer", "sloppy").collect(plan, seed=3)
     # Through gymnasium's wrappers the oracle steps each wrapper; on the bare env it drives
     # the physics without per-step observations.  The two must be the same episode.
-    wrapped = gym.make("ToolTransfer/Hammer-v1", tool="scrub-brush", control_mode="ee_pose")
+    wrapped = gym.make("ToolTransfer/Hammer-v2", tool="scrub-brush", control_mode="ee_pose")
     second = CorrectionOracle(wrapped, "hammer", "sloppy").collect(plan, seed=3)
     assert first == second
     other = oracle_for("hammer", "scrub-brush", "hammer", "sloppy").collect(plan, seed=4)

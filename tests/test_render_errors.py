@@ -18,9 +18,9 @@ _CASES = textwrap.dedent(
     cases = {
         "pixels": lambda: ToolTransferEnv("hook", obs_mode="pixels"),
         "human": lambda: ToolTransferEnv("hook", render_mode="human"),
-        "check_env": lambda: check_env(gym.make("ToolTransfer/Hook-v1").unwrapped),
+        "check_env": lambda: check_env(gym.make("ToolTransfer/Hook-v2").unwrapped),
         "check_env_skipping": lambda: check_env(
-            gym.make("ToolTransfer/Hook-v1").unwrapped, skip_render_check=True
+            gym.make("ToolTransfer/Hook-v2").unwrapped, skip_render_check=True
         ),
     }
     for name, make in cases.items():

@@ -20,7 +20,7 @@ from tooltransfer_env.benchmarks.studies.rl_baselines import (
     train_run,
 )
 
-HAMMER = "ToolTransfer/Hammer-Mug-v1"
+HAMMER = "ToolTransfer/Hammer-Mug-v2"
 
 
 class RandomLearner:
@@ -72,7 +72,7 @@ def test_a_still_policy_scores_nothing_and_the_same_seeds_give_the_same_figures(
 def test_a_killed_run_continues_from_its_checkpoint_without_a_torn_or_repeated_line(tmp_path):
     evaluations = train_run(_config(400), tmp_path, RandomLearner, _Progress())
     assert [e.steps for e in evaluations] == [0, 200, 400]
-    log = tmp_path / "Hammer-Mug-v1-seed0.jsonl"
+    log = tmp_path / "Hammer-Mug-v2-seed0.jsonl"
     lines = log.read_text().splitlines()
     # Killed after the checkpoint at 400, mid-way through writing its line:
     log.write_text("\n".join(lines[:2]) + "\n" + lines[2][:25])
@@ -92,15 +92,15 @@ def test_the_report_puts_the_random_policy_beside_each_run_and_draws_the_curves(
     )
     text = page.read_text()
     assert text.startswith("Command: `test`")
-    assert "| ToolTransfer/Hammer-Mug-v1 | random | - | 0% | 0.000 | - |" in text
-    assert "| ToolTransfer/Hammer-Mug-v1 | random seed 0 | 200 |" in text
+    assert "| ToolTransfer/Hammer-Mug-v2 | random | - | 0% | 0.000 | - |" in text
+    assert "| ToolTransfer/Hammer-Mug-v2 | random seed 0 | 200 |" in text
     assert figure.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
 def test_the_command_line_names_the_valid_ids_when_given_an_unknown_one(capsys):
     with pytest.raises(SystemExit):
         rl_baselines.main(["--ids", "ToolTransfer/Hook-Mug-v0", "--out", "unused"])
-    assert "ToolTransfer/Hook-Mug-v1" in capsys.readouterr().err
+    assert "ToolTransfer/Hook-Mug-v2" in capsys.readouterr().err
 
 
 def test_the_report_of_an_empty_folder_says_what_it_expected(tmp_path):
@@ -118,9 +118,9 @@ def test_ppo_trains_a_rollout_and_saves_a_checkpoint_and_two_evaluations(tmp_pat
             "--page", str(page), "--figure", str(figure),
         ]
     )  # fmt: skip
-    assert [e.steps for e in read_evaluations(tmp_path / "Hammer-Mug-v1-seed0.jsonl")] == [
+    assert [e.steps for e in read_evaluations(tmp_path / "Hammer-Mug-v2-seed0.jsonl")] == [
         0,
         2048,
     ]
-    assert (tmp_path / "Hammer-Mug-v1-seed0.zip").exists()
-    assert "| ToolTransfer/Hammer-Mug-v1 | PPO seed 0 | 2,048 |" in page.read_text()
+    assert (tmp_path / "Hammer-Mug-v2-seed0.zip").exists()
+    assert "| ToolTransfer/Hammer-Mug-v2 | PPO seed 0 | 2,048 |" in page.read_text()

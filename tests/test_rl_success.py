@@ -14,7 +14,7 @@ from tooltransfer_env.skills.demos import demonstrate, execute_plan, task_model
 
 
 def test_only_v1_ids_are_registered():
-    assert all(i.endswith("-v1") for i in ENV_IDS)
+    assert all(i.endswith("-v2") for i in ENV_IDS)
     assert "ToolTransfer/Hammer-Mug-v0" not in gym.registry
 
 
@@ -34,18 +34,18 @@ def test_own_plans_still_succeed_and_score_as_before(task, tool, seed):
 
 def test_a_random_mug_that_bumps_the_peg_lower_is_no_success():
     """Seed 102: the mug presses the peg 8 mm (v0: a success), never 25.5 mm."""
-    env = gym.make("ToolTransfer/Hammer-Mug-v1")
+    env = gym.make("ToolTransfer/Hammer-Mug-v2")
     episode = random_policy.run_episode(env, 102)
     assert episode.performance == 1.0  # the paper's binary "pressed any lower"
     assert not episode.success and not episode.reached
 
 
 def test_the_study_prints_a_markdown_table(capsys):
-    random_policy.main(["--ids", "ToolTransfer/Hammer-Mug-v1", "--episodes", "2"])
+    random_policy.main(["--ids", "ToolTransfer/Hammer-Mug-v2", "--episodes", "2"])
     out = capsys.readouterr().out
     assert "seeds 100-101" in out
     assert "| env id | episodes | success (end) |" in out
-    assert "| ToolTransfer/Hammer-Mug-v1 | 2 |" in out
+    assert "| ToolTransfer/Hammer-Mug-v2 | 2 |" in out
 
 
 def test_the_study_rejects_an_unknown_id():

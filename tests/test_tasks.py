@@ -150,7 +150,28 @@ def test_hammer_performance_is_the_papers_binary_and_the_depth_stays_graded():
         assert terms["performance"] == pytest.approx(
             task.reward.performance * depth / task.max_depth
         )
-        assert terms["success"] == task.reward.success * pressed
+        pressed_far = depth / task.max_depth >= tasks.hammer.SUCCESS_THRESHOLD
+        assert terms["success"] == task.reward.success * pressed_far
+
+
+@pytest.mark.parametrize("task", tasks.names())
+def test_reward_pays_progress_only_in_the_working_share(task):
+    """v2: progress made by the hand or the tool's other surfaces earns no reward or success."""
+    scene, data, layout = fresh(task)
+    objects = scene.objects
+    metric = objects.metric(data, layout)
+    done = type(metric)(metric.score, 1.0, {**metric.extras, "depth_fraction": 1.0})
+    tooltip = objects.focus(data, layout)
+    full = objects.reward_terms(data, layout, tooltip, done, working_share=1.0)
+    shared = objects.reward_terms(data, layout, tooltip, done, working_share=0.3)
+    none = objects.reward_terms(data, layout, tooltip, done, working_share=0.0)
+    weight = scene.task.reward.performance
+    assert full["performance"] == pytest.approx(weight)
+    assert shared["performance"] == pytest.approx(0.3 * weight)
+    assert none["performance"] == 0.0
+    assert full["success"] == scene.task.reward.success
+    assert shared["success"] == none["success"] == 0.0
+    assert full["reach"] == shared["reach"] == pytest.approx(0.0, abs=1e-12)
 
 
 @pytest.mark.parametrize("task", tasks.names())

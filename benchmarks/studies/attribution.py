@@ -3,7 +3,7 @@
 ``python -m tooltransfer_env.benchmarks.studies.attribution results/grid`` reads the records of
 a grid run and prints, per task, how many learner cells reached the paper's 85 % and, of
 those, in how many the tool made most of the contact on the task's objects
-(``tool_contact_share >= 0.5``) and how many count as a success of the ``-v1`` environments
+(``tool_contact_share >= 0.5``) and how many count as a success of the environments (``-v1`` and later)
 (the tool's working face did most of the work).  ``ground-truth`` is left out: it is the
 upper bound, not a learner.
 """
@@ -25,7 +25,7 @@ def table(records: Sequence[CellRecord]) -> str:
     """Markdown: per task, cells at 85 %, of them the tool's and the working face's."""
     lines = [
         f"| task | cells ≥ {SUCCESS_THRESHOLD:.0%} | tool made most of the contact | "
-        "success (-v1: the working face did most of the work) |",
+        "env success (the working face did most of the work) |",
         "|---|---:|---:|---:|",
     ]
     for task in sorted({r.cell.demo_task for r in records}):

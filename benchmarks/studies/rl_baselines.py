@@ -8,7 +8,7 @@ update) the deterministic policy plays ``--eval-episodes`` episodes, episode ``i
 seed ``EVAL_FIRST_SEED + i``; the evaluation's share of episodes that end a success
 (``info["success"]`` at the last step), mean final ``performance`` and mean final
 ``working_contact_share`` (how much of the work the tool's working face did, which success
-needs) are one JSON line of ``OUT/<Task>-<Tool>-v1-seed<k>.jsonl``. The random policy plays
+needs) are one JSON line of ``OUT/<Task>-<Tool>-v2-seed<k>.jsonl``. The random policy plays
 the same seeded episodes through :mod:`~tooltransfer_env.benchmarks.studies.random_policy`,
 and ``--figures-only`` turns the saved evaluations into a Markdown page and a figure (success
 and performance against env steps, one column per task, a line per seed, the random policy
@@ -137,7 +137,7 @@ class RunConfig:
 
 
 def run_name(identifier: str, seed: int) -> str:
-    """A run's file stem, e.g. ``Hook-Mug-v1-seed0``."""
+    """A run's file stem, e.g. ``Hook-Mug-v2-seed0``."""
     return f"{identifier.split('/')[-1]}-seed{seed}"
 
 

@@ -10,8 +10,8 @@ size, followed by a one-hot of the env's task among the tasks of the batch.
 
     envs = make_multitask_vec(
         [
-            {"id": "ToolTransfer/Hook-v1", "tool": "mug"},
-            {"id": "ToolTransfer/Sweep-v1", "tool": "mug"},
+            {"id": "ToolTransfer/Hook-v2", "tool": "mug"},
+            {"id": "ToolTransfer/Sweep-v2", "tool": "mug"},
         ]
     )
     observations, infos = envs.reset(seed=0)  # shape (2, 51 + 2)

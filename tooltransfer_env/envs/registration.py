@@ -1,13 +1,14 @@
 """Gymnasium ids of the environments, registered on ``import tooltransfer_env``.
 
-* ``ToolTransfer/Hook-v1``, ``ToolTransfer/Sweep-v1``, ``ToolTransfer/Hammer-v1``: one per task;
+* ``ToolTransfer/Hook-v2``, ``ToolTransfer/Sweep-v2``, ``ToolTransfer/Hammer-v2``: one per task;
   the tool is the ``tool=`` keyword (any registered tool, user tools included).
-* ``ToolTransfer/<Task>-<Tool>-v1`` for every task and built-in tool, e.g.
-  ``ToolTransfer/Sweep-Mug-v1``, ``ToolTransfer/Hook-Scrub-Brush-v1``; the id fixes the tool,
+* ``ToolTransfer/<Task>-<Tool>-v2`` for every task and built-in tool, e.g.
+  ``ToolTransfer/Sweep-Mug-v2``, ``ToolTransfer/Hook-Scrub-Brush-v2``; the id fixes the tool,
   so ``tool=`` with another tool is an error (use the task's id for that).
 
-The ``-v0`` ids (success = performance ≥ 0.85 alone) are no longer registered: v1 changed what
-``info["success"]`` and the reward's success term mean (the env's version history).
+Earlier versions are no longer registered (the env's version history): ``-v1`` paid the
+reward's performance term for the objects' state whoever moved them; ``-v0``'s success was
+``performance >= 0.85`` alone.
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ from tooltransfer_env.tools import REPLACEMENT_TOOLS, SOURCE_TOOLS
 NAMESPACE = "ToolTransfer"
 ENTRY_POINT = "tooltransfer_env.envs.tool_transfer:ToolTransferEnv"
 TASK_TOOL_ENTRY_POINT = "tooltransfer_env.envs.registration:make_task_tool_env"
-VERSION = 1
+VERSION = 2
 
 
 def _title(name: str) -> str:
@@ -31,7 +32,7 @@ def _title(name: str) -> str:
 
 
 def env_id(task: str, tool: str | None = None) -> str:
-    """The id of ``task``, or of a task-tool pair, e.g. ``ToolTransfer/Hook-Mug-v1``."""
+    """The id of ``task``, or of a task-tool pair, e.g. ``ToolTransfer/Hook-Mug-v2``."""
     name = _title(task) if tool is None else f"{_title(task)}-{_title(tool)}"
     return f"{NAMESPACE}/{name}-v{VERSION}"
 

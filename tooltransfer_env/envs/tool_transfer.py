@@ -210,14 +210,18 @@ class ToolTransferEnv(gym.Env):
 
     ## Rewards
 
-    A dense shaped reward ``performance·p − reach·d + success·[success]`` (weights in the task
-    configuration's ``reward``; ``[success]`` is ``info["success"]``, see *Success*), where ``p``
-    is the normalized performance and ``d`` the distance
+    A dense shaped reward ``performance·p·w − reach·d + success·[success]`` (weights in the
+    task configuration's ``reward``), where ``p`` is the normalized performance, ``w`` the
+    episode's ``working_contact_share`` (see *Who moved the task objects*), ``d`` the distance
     (m) from the task tooltip to the task's focus point (behind the box; the pom-poms still on
-    top; the peg top). For the hammer the ``performance`` term uses the graded depth fraction,
-    so a partial press earns reward although its performance is 0 or 1. The terms are in
-    ``info["reward_performance"]``, ``info["reward_reach"]`` and ``info["reward_success"]`` and
-    sum to the reward.
+    top; the peg top) and ``[success]`` is ``info["success"]`` (see *Success*). For the hammer
+    ``p`` is the graded depth fraction, so a partial press earns reward although its
+    performance is 0 or 1. The factor ``w`` pays for the objects' progress only as far as the
+    tool's working face made it: a box dragged by the wrist, pom-poms pushed off by the
+    gripper or a peg pressed by the fingers or the tool's side earn nothing (with ``p`` alone,
+    PPO learns to do the tasks that way: ``benchmarks/studies/rl_baselines``). The terms are
+    in ``info["reward_performance"]``, ``info["reward_reach"]`` and
+    ``info["reward_success"]`` and sum to the reward.
 
     ## Who moved the task objects
 
@@ -322,6 +326,10 @@ class ToolTransferEnv(gym.Env):
       ``robot_contact_impulse``, ``tool_contact_steps``, ``robot_contact_steps``.
       ``score``, ``performance``, observations, actions and the other reward terms are as in
       v0. The ``-v0`` ids are no longer registered.
+    - v2: a reward for work done with the tool. The reward's performance term is multiplied
+      by ``working_contact_share``. ``info``, ``success``, ``performance``, observations,
+      actions and the other reward terms are as in v1. The ``-v1`` ids are no longer
+      registered.
     """
 
     metadata = {"render_modes": list(RENDER_MODES), "render_fps": 50}  # noqa: RUF012
@@ -564,7 +572,7 @@ class ToolTransferEnv(gym.Env):
     def _reward_terms(self, metric: Metric) -> dict[str, float]:
         tooltip = self.data.site_xpos[self.scene.tooltip_site]
         return self.scene.objects.reward_terms(
-            self.data, self.layout, tooltip, metric, self._success(metric)
+            self.data, self.layout, tooltip, metric, self._contacts.working_share
         )
 
     def tcp_pose(self) -> Array:

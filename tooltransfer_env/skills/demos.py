@@ -17,7 +17,7 @@ Example::
 
     demo = demonstrate("sweep", "paintbrush", seed=0)
     plan = task_model(demo).plan()
-    env = gym.make("ToolTransfer/Sweep-Paintbrush-v1", control_mode="ee_pose")
+    env = gym.make("ToolTransfer/Sweep-Paintbrush-v2", control_mode="ee_pose")
     print(execute_plan(env, plan, seed=demo.seed).performance)  # 1.0
 """
 

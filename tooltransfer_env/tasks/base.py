@@ -96,10 +96,12 @@ class Metric:
 
 @dataclass(frozen=True)
 class RewardWeights:
-    """Weights of the dense reward ``performance·p − reach·d + success·[p ≥ 0.85]``.
+    """Weights of the dense reward ``performance·p·w − reach·d + success·[success]``.
 
-    ``p`` is the normalized performance of the current state and ``d`` the distance (m) from the
-    task tooltip to the point the task wants it at (:meth:`TaskScene.focus`).
+    ``p`` is the progress of the current state (:meth:`TaskScene.progress`), ``w`` the working
+    share of the contact impulse, ``d`` the distance (m) from the task tooltip to the point the
+    task wants it at (:meth:`TaskScene.focus`) and ``[success]`` the episode's success
+    (:meth:`TaskScene.success`).
     """
 
     performance: float = 1.0
@@ -267,24 +269,31 @@ class TaskScene(abc.ABC):
         """
         return metric.success and working_share >= WORKING_SHARE_THRESHOLD
 
+    def progress(self, metric: Metric) -> float:
+        """The state's progress (0..1) that the reward's performance term pays for."""
+        return metric.performance
+
     def reward_terms(
         self,
         data: mujoco.MjData,
         layout: Layout,
         tooltip: Array,
         metric: Metric,
-        success: bool | None = None,
+        working_share: float = 1.0,
     ) -> dict[str, float]:
         """Weighted dense reward terms by name (:data:`REWARD_TERMS`); they sum to the reward.
 
-        ``success`` is the episode's (:meth:`success`); ``None`` uses :attr:`Metric.success`.
+        The performance term pays :meth:`progress` times ``working_share`` (the episode's
+        share of the contact impulse on the task objects delivered by the tool's working
+        face): progress made with the hand, the arm or the tool's other surfaces earns
+        nothing. The success term is :meth:`success` with that share. ``working_share=1``
+        scores the state alone.
         """
         weights = self.task.reward
         offset = tooltip - self.focus(data, layout)
         distance = math.sqrt(offset @ offset)
-        success = metric.success if success is None else success
         return {
-            "performance": weights.performance * metric.performance,
+            "performance": weights.performance * self.progress(metric) * working_share,
             "reach": -weights.reach * distance,
-            "success": weights.success * float(success),
+            "success": weights.success * float(self.success(metric, working_share)),
         }

@@ -247,18 +247,9 @@ class HammerScene(TaskScene):
             and working_share >= WORKING_SHARE_THRESHOLD
         )
 
-    def reward_terms(
-        self,
-        data: mujoco.MjData,
-        layout: HammerLayout,
-        tooltip: Array,
-        metric: Metric,
-        success: bool | None = None,
-    ) -> dict[str, float]:
-        """The base terms, with the graded depth fraction in place of the binary performance."""
-        terms = super().reward_terms(data, layout, tooltip, metric, success)
-        terms["performance"] = self.task.reward.performance * metric.extras["depth_fraction"]
-        return terms
+    def progress(self, metric: Metric) -> float:
+        """The graded depth fraction, so a partial press earns reward."""
+        return metric.extras["depth_fraction"]
 
     def focus(self, data: mujoco.MjData, layout: HammerLayout) -> Array:
         """The peg top."""
