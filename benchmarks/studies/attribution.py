@@ -3,9 +3,9 @@
 ``python -m tooltransfer_env.benchmarks.studies.attribution results/grid`` reads the records of
 a grid run and prints, per task, how many learner cells reached the paper's 85 % and, of
 those, in how many the tool made most of the contact on the task's objects
-(``tool_contact_share >= 0.5``) and how many count as a success of the environments (``-v1`` and later)
-(the tool's working face did most of the work).  ``ground-truth`` is left out: it is the
-upper bound, not a learner.
+(``tool_contact_share >= 0.5``) and how many count as a success of the environments
+(``-v1`` and later: the tool's working face did most of the work). ``ground-truth`` is left
+out: it is the upper bound, not a learner.
 """
 
 from __future__ import annotations
