@@ -8,17 +8,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from tooltransfer_env.corrections import CorrectionMatrix
-from tooltransfer_env.learners import IdentityTransform, PaperTransform, identity_fallback
-
-_UNCHANGED = 1e-12  # a difference below this (m, quaternion vector part) is no correction
+from tooltransfer_env.learners import IdentityTransform, identity_fallback
 
 
 def unchanged(corrections: CorrectionMatrix) -> bool:
     """Whether every corrected pose equals its original (the teacher changed nothing)."""
-    translations, rotations = PaperTransform.differences(corrections)
-    return bool(
-        np.all(np.abs(translations) < _UNCHANGED) and np.all(np.abs(rotations[:, 1:]) < _UNCHANGED)
-    )
+    return not corrections.changed_rows().any()
 
 
 def corrected_rows(corrections: CorrectionMatrix) -> tuple[NDArray[np.intp], str]:
@@ -26,15 +21,11 @@ def corrected_rows(corrections: CorrectionMatrix) -> tuple[NDArray[np.intp], str
 
     The paper omits unconstrained keyframes from the tool transform model (Sec. 4.1); the
     robot knows which poses were confirmed without a correction.  ``corrected_mask`` says so
-    where the matrix has it; otherwise a row counts as corrected if its pose changed.
+    where the matrix has it; otherwise a row counts as corrected if its pose changed
+    (:meth:`CorrectionMatrix.corrected_rows`).
     """
-    if corrections.corrected_mask is not None:
-        return np.flatnonzero(corrections.corrected_mask), "corrected keyframes (corrected_mask)"
-    translations, rotations = PaperTransform.differences(corrections)
-    changed = np.any(np.abs(translations) >= _UNCHANGED, axis=1) | np.any(
-        np.abs(rotations[:, 1:]) >= _UNCHANGED, axis=1
-    )
-    return np.flatnonzero(changed), "corrected keyframes (pose changed)"
+    how = "corrected_mask" if corrections.corrected_mask is not None else "pose changed"
+    return np.flatnonzero(corrections.corrected_rows()), f"corrected keyframes ({how})"
 
 
 def informative_rows(

@@ -152,3 +152,15 @@ class Cheater:
         transform.diagnostics["found"] = sorted(names_found(corrections) | names_found(context))
         transform.diagnostics["corrected_tasks"] = len(context.corrected_tasks)
         return transform
+
+
+class Overspends:
+    """A trial learner that keeps practising past its budget."""
+
+    def fit(self, corrections):
+        return LastCorrection().fit(corrections)
+
+    def fit_with_trials(self, corrections, context, sandbox):
+        transform = LastCorrection().fit(corrections)
+        while True:  # stopped only by the sandbox's BudgetSpent
+            sandbox.try_transform(transform)

@@ -192,3 +192,18 @@ def test_failed_save_leaves_no_partial_file(tmp_path, monkeypatch):
         full_matrix(seed=5).save(target)
     assert target.read_bytes() == before
     assert [p.name for p in tmp_path.iterdir()] == ["m.npz"]
+
+
+def test_corrected_rows_follow_the_mask_or_else_the_rows_whose_pose_changed():
+    original = np.tile([0.1, 0.2, 0.3, 1.0, 0.0, 0.0, 0.0], (4, 1))
+    corrected = original.copy()
+    corrected[1, 0] += 0.01  # moved 1 cm
+    corrected[2, 3:] = geo.quat_from_axis_angle([0.0, 0.0, 1.0], 0.1)  # turned 0.1 rad
+    corrected[3, 2] += 1e-14  # below UNCHANGED: float noise, no correction
+    by_pose = CorrectionMatrix(original, corrected)
+    assert by_pose.changed_rows().tolist() == [False, True, True, False]
+    assert by_pose.corrected_rows().tolist() == [False, True, True, False]
+    mask = np.array([True, True, False, False])
+    by_mask = CorrectionMatrix(original, corrected, corrected_mask=mask)
+    assert by_mask.corrected_rows().tolist() == mask.tolist()
+    assert by_mask.changed_rows().tolist() == [False, True, True, False]

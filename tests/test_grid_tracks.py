@@ -10,6 +10,7 @@ from tooltransfer_env.benchmarks.grid.cells import make_units
 from tooltransfer_env.benchmarks.grid.storage import read_cells
 from tooltransfer_env.learners.sandbox import practice_seeds
 
+TESTS = Path(__file__).parent
 ONE_PAIR = ["--sources", "spatula", "--replacements", "mug", "--seeds", "0", "--workers", "2"]
 
 
@@ -80,3 +81,14 @@ def test_trials_needs_a_learner_that_practises(tmp_path):
         _run(tmp_path, "--learners", "rigid-offset", "--trials", "3")
     with pytest.raises(ValueError, match="--trials takes integers >= 1"):
         _run(tmp_path, "--learners", "surface-search", "--trials", "0")
+
+
+def test_a_trial_learner_that_overspends_its_budget_fails_its_cells(tmp_path, monkeypatch):
+    monkeypatch.syspath_prepend(str(TESTS))
+    records = _run(
+        tmp_path,
+        "--protocol", "across", "--tasks", "hook,hammer",
+        "--learners", "grid_learners:Overspends", "--trials", "1",
+    )  # fmt: skip
+    assert [r.cell.learner for r in records] == ["grid_learners:Overspends@trials=1"] * 2
+    assert all(not r.ok and "budget of 1 rollouts is spent" in r.error for r in records)

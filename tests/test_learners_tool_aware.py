@@ -298,7 +298,7 @@ def test_tool_aware_keeps_the_correction_offset_within_a_task():
     assert "target task itself" in transform.diagnostics["reason"]
 
 
-def test_the_cell_table_pairs_the_learners_and_measures_the_chosen_point(tmp_path):
+def test_the_cell_table_pairs_the_learners_and_measures_the_chosen_point(tmp_path, capsys):
     """benchmarks/tool_aware_cells: per-cell pairs, the ±0.05 counts, the chosen point's
     distance to the demo task's true tooltip (TCP frame), and records it must skip."""
     tooltip = tools.get("mug").tooltip_in_tcp("hammer")[:3]
@@ -328,3 +328,9 @@ def test_the_cell_table_pairs_the_learners_and_measures_the_chosen_point(tmp_pat
     assert "| tooltip-similar | 1 | 1.000 | 0.500 | 1 / 0 | 50 mm | 10 / 10 mm |" in text
     assert "| not similar | 1 | 0.200 | 0.230 | 0 / 0 | 0 mm | 20 / 20 mm |" in text
     assert "| spatula → mug, hook→hammer | 2 |" in text
+    with pytest.raises(SystemExit):
+        tool_aware_cells.main([str(tmp_path), "--learner", "part-matchin"])
+    assert (
+        "no across-task cell ran both part-matchin and rigid-offset; the learners in "
+        f"{tmp_path}: rigid-offset, tool-aware" in capsys.readouterr().err
+    )

@@ -131,7 +131,11 @@ def main(argv: Sequence[str] | None = None) -> None:
         parser.error(f"no {CELLS_FILE} in {args.directory}")
     cells = paired_cells(args.directory, args.learner)
     if not cells:
-        parser.error(f"no across-task cell ran both {args.learner} and rigid-offset")
+        ran = sorted({r.cell.learner for r in unique_cells(read_cells(args.directory))[0]})
+        parser.error(
+            f"no across-task cell ran both {args.learner} and {REFERENCE}; "
+            f"the learners in {args.directory}: {', '.join(ran) or 'none'}"
+        )
     print(table(cells, args.learner))
 
 

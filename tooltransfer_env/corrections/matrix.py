@@ -32,6 +32,8 @@ from tooltransfer_env.validation import check_choice
 
 FILE_FORMAT = "tooltransfer_env.CorrectionMatrix"
 FILE_VERSION = 1
+UNCHANGED = 1e-12
+"""A pose difference below this (m; quaternion vector part) is no correction."""
 _ARRAY_FIELDS = ("original", "corrected", "keyframe_times", "corrected_mask", "reachable")
 
 
@@ -165,6 +167,26 @@ class CorrectionMatrix:
     def __len__(self) -> int:
         """The number of corrections K."""
         return self.original.shape[0]
+
+    def changed_rows(self) -> Array:
+        """``(K,)`` bool: True where the confirmed pose differs from the attempted one.
+
+        A difference below :data:`UNCHANGED` (m on the translation, on the quaternion vector
+        part of the relative rotation) is no change.
+        """
+        translation = self.corrected[:, :3] - self.original[:, :3]
+        rotation = geo.multiply(geo.conjugate(self.original[:, 3:]), self.corrected[:, 3:])
+        return np.any(np.abs(translation) >= UNCHANGED, axis=1) | np.any(
+            np.abs(rotation[:, 1:]) >= UNCHANGED, axis=1
+        )
+
+    def corrected_rows(self) -> Array:
+        """``(K,)`` bool: the keyframes the teacher corrected.
+
+        ``corrected_mask`` where the matrix has it; otherwise the rows whose pose changed
+        (:meth:`changed_rows`), e.g. for a matrix made by hand.
+        """
+        return self.changed_rows() if self.corrected_mask is None else self.corrected_mask
 
     def metadata(self) -> dict[str, Any]:
         """Everything except the arrays, as a JSON-serializable dict."""

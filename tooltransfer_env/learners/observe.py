@@ -203,11 +203,7 @@ class _Replay:
     def __init__(self, corrections: CorrectionMatrix, windows: _CorrectionWindows) -> None:
         self._corrections = corrections
         self._windows = windows
-        mask = corrections.corrected_mask
-        if mask is None:  # a matrix saved without it: corrected where the pose changed
-            distance, angle = geo.pose_distance(corrections.original, corrections.corrected)
-            mask = (distance > 1e-9) | (angle > 1e-9)
-        self._mask = mask
+        self._mask = corrections.corrected_rows()
 
     def begin(self, session: TeachingSession) -> None:
         """Nothing to prepare: the answers are recorded."""
