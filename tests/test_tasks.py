@@ -238,3 +238,26 @@ def test_the_task_names_are_the_tasks_and_every_tool_has_a_tooltip_for_each():
     assert tasks.TASKS == tasks.names() == tuple(tasks.TASK_TYPES) == ("hook", "sweep", "hammer")
     assert tools.TASKS is tasks.TASKS
     assert all(tuple(tools.get(name).task_tooltips) == tasks.TASKS for name in tools.names())
+
+
+@pytest.mark.parametrize("task", tasks.names())
+def test_the_aim_term_prices_the_working_normals_angle_by_the_tooltips_lever(task):
+    """Facing the task's direction costs nothing; facing away costs reach·aim·ℓ·π."""
+    scene, data, layout = fresh(task)
+    objects, weights = scene.objects, scene.task.reward
+    metric = objects.metric(data, layout)
+    tooltip = objects.focus(data, layout)
+    direction = objects.working_direction(data, layout)
+    assert np.linalg.norm(direction) == pytest.approx(1.0)
+    waypoints = scene.task.tooltip_waypoints(layout)
+    working = [w for w in waypoints if w.constraint != "free"]
+    along = geo.rotate(working[0].pose[3:], [0.0, 0.0, 1.0])  # the task's own tooltip frame
+    assert along @ direction == pytest.approx(1.0, abs=1e-6)
+
+    def aim(normal, lever=0.15):
+        return objects.reward_terms(data, layout, tooltip, metric, 1.0, normal, lever)["aim"]
+
+    assert aim(direction) == pytest.approx(0.0, abs=1e-6)
+    assert aim(-direction) == pytest.approx(-weights.reach * weights.aim * 0.15 * np.pi)
+    assert aim(-direction, lever=0.3) == pytest.approx(2.0 * aim(-direction))
+    assert objects.reward_terms(data, layout, tooltip, metric)["aim"] == 0.0  # no normal given

@@ -210,17 +210,28 @@ class ToolTransferEnv(gym.Env):
 
     ## Rewards
 
-    A dense shaped reward ``performance·p·w − reach·d + success·[success]`` (weights in the
-    task configuration's ``reward``), where ``p`` is the normalized performance, ``w`` the
-    episode's ``working_contact_share`` (see *Who moved the task objects*), ``d`` the distance
-    (m) from the task tooltip to the task's focus point (behind the box; the pom-poms still on
-    top; the peg top) and ``[success]`` is ``info["success"]`` (see *Success*). For the hammer
-    ``p`` is the graded depth fraction, so a partial press earns reward although its
-    performance is 0 or 1. The factor ``w`` pays for the objects' progress only as far as the
-    tool's working face made it: a box dragged by the wrist, pom-poms pushed off by the
-    gripper or a peg pressed by the fingers or the tool's side earn nothing (with ``p`` alone,
-    PPO learns to do the tasks that way: ``benchmarks/studies/rl_baselines``). The terms are
-    in ``info["reward_performance"]``, ``info["reward_reach"]`` and
+    A dense shaped reward ``performance·p·w − reach·(d + aim·ℓ·θ) + success·[success]``
+    (weights in the task configuration's ``reward``), where:
+
+    - ``p`` is the normalized performance; for the hammer the graded depth fraction, so a
+      partial press earns reward although its performance is 0 or 1;
+    - ``w`` is the episode's ``working_contact_share`` (see *Who moved the task objects*): the
+      objects' progress pays only as far as the tool's working face made it, so a box dragged
+      by the wrist, pom-poms pushed off by the gripper or a peg pressed by the fingers or the
+      tool's side earn nothing;
+    - ``d`` is the distance (m) from the task tooltip to the task's focus point (behind the
+      box; the pom-poms still on top; the peg top);
+    - ``θ`` is the angle (rad) between the tooltip's working normal (its +z) and the direction
+      the task works along (hook: the pull towards the robot; sweep: the stroke; hammer:
+      down), and ``ℓ`` the tooltip's distance (m) from the TCP: turning the tool by ``θ``
+      moves the tooltip by up to ``ℓ·θ``, so ``aim = 1`` prices a wrongly faced tooltip like
+      that much distance;
+    - ``[success]`` is ``info["success"]`` (see *Success*).
+
+    Without ``w``, PPO learns to move the objects with the arm and the tool's other surfaces;
+    without the aim term, it reaches the hook's focus point with the working face turned away
+    and never pulls (``benchmarks/studies/rl_baselines``). The terms are in
+    ``info["reward_performance"]``, ``info["reward_reach"]``, ``info["reward_aim"]`` and
     ``info["reward_success"]`` and sum to the reward.
 
     ## Who moved the task objects
@@ -327,9 +338,10 @@ class ToolTransferEnv(gym.Env):
       ``score``, ``performance``, observations, actions and the other reward terms are as in
       v0. The ``-v0`` ids are no longer registered.
     - v2: a reward for work done with the tool. The reward's performance term is multiplied
-      by ``working_contact_share``. ``info``, ``success``, ``performance``, observations,
-      actions and the other reward terms are as in v1. The ``-v1`` ids are no longer
-      registered.
+      by ``working_contact_share``, and a new aim term (``info["reward_aim"]``) prices the
+      angle between the tooltip's working normal and the task's direction. ``success``,
+      ``performance``, observations, actions and the other reward terms are as in v1. The
+      ``-v1`` ids are no longer registered.
     """
 
     metadata = {"render_modes": list(RENDER_MODES), "render_fps": 50}  # noqa: RUF012
@@ -390,6 +402,7 @@ class ToolTransferEnv(gym.Env):
         configuration = tasks.make(task)
         self.task = configuration if randomize else configuration.fixed()
         self.scene = scenes.scene(self.task, tool)
+        self._lever = float(np.linalg.norm(self.scene.tool.tooltip_in_tcp(self.task.name)[:3]))
         self.model = self.scene.model
         self.data = mujoco.MjData(self.model)
         cameras = [self.model.camera(i).name for i in range(self.model.ncam)]
@@ -570,9 +583,15 @@ class ToolTransferEnv(gym.Env):
         return bool(self.scene.objects.success(metric, self._contacts.working_share))
 
     def _reward_terms(self, metric: Metric) -> dict[str, float]:
-        tooltip = self.data.site_xpos[self.scene.tooltip_site]
+        site = self.scene.tooltip_site
         return self.scene.objects.reward_terms(
-            self.data, self.layout, tooltip, metric, self._contacts.working_share
+            self.data,
+            self.layout,
+            self.data.site_xpos[site],
+            metric,
+            self._contacts.working_share,
+            self.data.site_xmat[site][2::3],
+            self._lever,
         )
 
     def tcp_pose(self) -> Array:

@@ -42,7 +42,7 @@ have delivered along the task's direction for a success (``info["working_contact
 the arm or the tool's side does not count.  Every built-in tool's own plan measures 0.69-1.0
 (the hammer's sweep with its cheek the lowest), seeds 0-4."""
 
-REWARD_TERMS = ("performance", "reach", "success")
+REWARD_TERMS = ("performance", "reach", "aim", "success")
 """Names of the dense reward terms; each is reported in ``info`` as ``reward_<name>``."""
 
 CONSTRAINTS = ("position", "orientation", "free")
@@ -96,18 +96,24 @@ class Metric:
 
 @dataclass(frozen=True)
 class RewardWeights:
-    """Weights of the dense reward ``performance·p·w − reach·d + success·[success]``.
+    """Weights of the dense reward ``performance·p·w − reach·(d + aim·ℓ·θ) + success·[success]``.
 
     ``p`` is the progress of the current state (:meth:`TaskScene.progress`), ``w`` the working
     share of the contact impulse, ``d`` the distance (m) from the task tooltip to the point the
-    task wants it at (:meth:`TaskScene.focus`) and ``[success]`` the episode's success
-    (:meth:`TaskScene.success`).
+    task wants it at (:meth:`TaskScene.focus`), ``θ`` the angle (rad) between the tooltip's
+    working normal and the direction the task works along (:meth:`TaskScene.working_direction`),
+    ``ℓ`` the tooltip's distance (m) from the TCP and ``[success]`` the episode's success
+    (:meth:`TaskScene.success`). Turning the tool by ``θ`` about the TCP moves its tooltip by
+    up to ``ℓ·θ``, so with ``aim = 1`` a tooltip that faces the wrong way costs what being that
+    far from the focus point costs.
     """
 
     performance: float = 1.0
     """Weight of the normalized performance (0..1)."""
     reach: float = 0.5
     """Weight of the tooltip's distance (m) to the task's focus point."""
+    aim: float = 1.0
+    """Weight of the aim error, in units of ``reach`` per tooltip-arc metre."""
     success: float = 0.5
     """Bonus while the episode counts as a success."""
 
@@ -273,6 +279,10 @@ class TaskScene(abc.ABC):
         """The state's progress (0..1) that the reward's performance term pays for."""
         return metric.performance
 
+    @abc.abstractmethod
+    def working_direction(self, data: mujoco.MjData, layout: Layout) -> Array:
+        """World unit vector (3,) the tooltip's working normal (its +z) should face now."""
+
     def reward_terms(
         self,
         data: mujoco.MjData,
@@ -280,20 +290,29 @@ class TaskScene(abc.ABC):
         tooltip: Array,
         metric: Metric,
         working_share: float = 1.0,
+        normal: Array | None = None,
+        lever: float = 0.0,
     ) -> dict[str, float]:
         """Weighted dense reward terms by name (:data:`REWARD_TERMS`); they sum to the reward.
 
-        The performance term pays :meth:`progress` times ``working_share`` (the episode's
-        share of the contact impulse on the task objects delivered by the tool's working
-        face): progress made with the hand, the arm or the tool's other surfaces earns
-        nothing. The success term is :meth:`success` with that share. ``working_share=1``
-        scores the state alone.
+        ``tooltip`` is the task tooltip's world position, ``normal`` its working normal (world
+        unit vector; ``None``: no aim term) and ``lever`` its distance (m) from the TCP. The
+        performance term pays :meth:`progress` times ``working_share`` (the episode's share of
+        the contact impulse on the task objects delivered by the tool's working face):
+        progress made with the hand, the arm or the tool's other surfaces earns nothing. The
+        success term is :meth:`success` with that share. ``working_share=1`` scores the state
+        alone.
         """
         weights = self.task.reward
         offset = tooltip - self.focus(data, layout)
         distance = math.sqrt(offset @ offset)
+        angle = 0.0
+        if normal is not None:
+            cosine = float(normal @ self.working_direction(data, layout))
+            angle = math.acos(min(max(cosine, -1.0), 1.0))
         return {
             "performance": weights.performance * self.progress(metric) * working_share,
             "reach": -weights.reach * distance,
+            "aim": -weights.reach * weights.aim * lever * angle,
             "success": weights.success * float(self.success(metric, working_share)),
         }

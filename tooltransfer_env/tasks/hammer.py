@@ -251,6 +251,10 @@ class HammerScene(TaskScene):
         """The graded depth fraction, so a partial press earns reward."""
         return metric.extras["depth_fraction"]
 
+    def working_direction(self, data: mujoco.MjData, layout: HammerLayout) -> Array:
+        """Straight down: the press."""
+        return _STRIKE_DOWN
+
     def focus(self, data: mujoco.MjData, layout: HammerLayout) -> Array:
         """The peg top."""
         return self.peg_top(data)

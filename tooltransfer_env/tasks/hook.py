@@ -34,6 +34,8 @@ _BOX_RGBA = (0.2, 0.45, 0.8, 1.0)
 _TARGET_RGBA = (0.9, 0.15, 0.1, 1.0)
 _TARGET_MARK_RADIUS = 0.015
 _TARGET_MARK_HEIGHT = 0.0005
+_MINUS_X = np.array([-1.0, 0.0, 0.0])
+_UP = np.array([0.0, 0.0, 1.0])
 
 
 def _outside(local: Array, half_size: tuple[float, float, float]) -> float:
@@ -236,6 +238,15 @@ class HookScene(TaskScene):
         distance = self.task.edge_distance(data.qpos[self._qpos])
         performance = min(max(1.0 - distance / initial, 0.0), 1.0) if initial > 0 else 1.0
         return Metric(100.0 * distance, performance, {"initial_distance_cm": 100.0 * initial})
+
+    def working_direction(self, data: mujoco.MjData, layout: HookLayout) -> Array:
+        """The pull: the box's -x in the table plane, tilted down by the task's lean."""
+        pull = np.empty(3)
+        mujoco.mju_rotVecQuat(pull, _MINUS_X, data.qpos[self._qpos][3:])
+        pull[2] = 0.0
+        pull /= max(math.sqrt(pull @ pull), 1e-12)
+        lean = self.task.lean
+        return math.cos(lean) * pull - math.sin(lean) * _UP
 
     def focus(self, data: mujoco.MjData, layout: HookLayout) -> Array:
         """The point behind the box's far face at hook height."""

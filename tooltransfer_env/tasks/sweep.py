@@ -226,6 +226,7 @@ class SweepScene(TaskScene):
             self.id(mujoco.mjtObj.mjOBJ_GEOM, f"pompom_{i}_geom") for i in range(task.pompoms)
         )
         self._rotation = geo.quat_to_matrix(task.box_quat)  # box frame -> world
+        self._stroke = -self._rotation[:, 1]
         hx, hy, _ = task.box_half_size
         self._low = np.array([-hx, -hy, task.top])
         self._high = np.array([hx, hy, np.inf])
@@ -259,6 +260,10 @@ class SweepScene(TaskScene):
         """Pom-poms swept off the top, and that count over the total."""
         swept = int(self.task.pompoms - np.count_nonzero(self.on_top(data)))
         return Metric(float(swept), swept / self.task.pompoms)
+
+    def working_direction(self, data: mujoco.MjData, layout: SweepLayout) -> Array:
+        """The stroke: the box's -y."""
+        return self._stroke
 
     def focus(self, data: mujoco.MjData, layout: SweepLayout) -> Array:
         """Upstream side of the pom-poms still on top (the box's far end once all are off)."""
