@@ -60,6 +60,10 @@ def test_a_random_mug_that_bumps_the_peg_lower_is_no_success():
 def test_the_study_prints_a_markdown_table(capsys):
     random_policy.main(["--ids", "ToolTransfer/Hammer-Mug-v2", "--episodes", "2"])
     out = capsys.readouterr().out
+    assert out.startswith(
+        "Command: `python -m tooltransfer_env.benchmarks.studies.random_policy "
+        "--ids ToolTransfer/Hammer-Mug-v2 --episodes 2`\n\nComputed with tooltransfer_env "
+    )
     assert "seeds 100-101" in out
     assert "| env id | episodes | success (end) |" in out
     assert "| ToolTransfer/Hammer-Mug-v2 | 2 |" in out

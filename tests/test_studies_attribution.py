@@ -1,7 +1,9 @@
 """The attribution study counts, per task, the learner cells that reached 85 % and who did it."""
 
+import json
+
 import pytest
-from cell_records import scored
+from cell_records import scored, write_cells
 
 from tooltransfer_env.benchmarks.studies import attribution
 
@@ -28,4 +30,18 @@ def test_only_learner_cells_at_85_percent_count_and_the_tool_and_success_are_tol
 def test_a_directory_without_records_is_an_error(tmp_path, capsys):
     with pytest.raises(SystemExit):
         attribution.main([str(tmp_path)])
-    assert "no cells.jsonl" in capsys.readouterr().err
+    assert "holds no run (config.json is missing)" in capsys.readouterr().err
+
+
+def test_the_page_opens_with_the_runs_command_versions_and_commit(tmp_path, capsys):
+    write_cells(tmp_path, [_record("hammer", "best-fit", 1.0, 0.9, True)])
+    config = {"command": "tooltransfer-bench --seeds 0", "versions": {"mujoco": "9.9"}}
+    (tmp_path / "config.json").write_text(json.dumps({**config, "commit": "abc123"}))
+    attribution.main([str(tmp_path)])
+    out = capsys.readouterr().out.splitlines()
+    assert out[0] == (
+        "Command: `tooltransfer-bench --seeds 0`, then "
+        f"`python -m tooltransfer_env.benchmarks.studies.attribution {tmp_path}`"
+    )
+    assert out[2] == "Computed with mujoco 9.9; commit `abc123`."
+    assert "| hammer | 1 | 1 | 1 |" in out

@@ -8,8 +8,10 @@ release can move a contact, and with it a cell's score.
 from __future__ import annotations
 
 import platform
+import shlex
 import subprocess
-from collections.abc import Mapping
+import sys
+from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
@@ -93,3 +95,14 @@ def header(command: str, recorded: Mapping[str, str], commit: str) -> list[str]:
         f"Computed with {describe(recorded)}; commit `{commit}`.",
         "",
     ]
+
+
+def command_line(module: str, argv: Sequence[str] | None) -> str:
+    """The shell command that runs ``module`` with ``argv`` (``None``: this process's)."""
+    arguments = sys.argv[1:] if argv is None else list(argv)
+    return " ".join(["python -m", module, *(shlex.quote(a) for a in arguments)])
+
+
+def current_header(command: str) -> list[str]:
+    """:func:`header` for a result computed now, by this process's versions and commit."""
+    return header(command, versions().as_dict(), commit())

@@ -15,7 +15,8 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from tooltransfer_env.benchmarks.grid.records import CellRecord
-from tooltransfer_env.benchmarks.grid.storage import CELLS_FILE, read_cells, unique_cells
+from tooltransfer_env.benchmarks.grid.storage import CONFIG_FILE, read_run, unique_cells
+from tooltransfer_env.provenance import command_line, header
 from tooltransfer_env.tasks.base import SUCCESS_THRESHOLD, WORKING_SHARE_THRESHOLD
 
 LEFT_OUT = ("ground-truth",)
@@ -48,9 +49,12 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("results", type=Path, help="a grid run's --out directory")
     args = parser.parse_args(argv)
-    if not (args.results / CELLS_FILE).is_file():
-        parser.error(f"no {CELLS_FILE} in {args.results}")
-    print(table(unique_cells(read_cells(args.results))[0]))
+    if not (args.results / CONFIG_FILE).is_file():
+        parser.error(f"{args.results} holds no run ({CONFIG_FILE} is missing)")
+    config, records = read_run(args.results)
+    command = f"{config['command']}`, then `{command_line(__spec__.name, argv)}"
+    print("\n".join(header(command, config["versions"], config["commit"])))
+    print(table(unique_cells(records)[0]))
 
 
 if __name__ == "__main__":

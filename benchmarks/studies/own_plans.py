@@ -21,6 +21,7 @@ from tqdm import tqdm
 
 from tooltransfer_env import tools
 from tooltransfer_env.envs import env_id
+from tooltransfer_env.provenance import command_line, current_header
 from tooltransfer_env.selection import FIVE_SEEDS, add_cell_options, cell_selection
 from tooltransfer_env.skills.demos import Execution, demonstrate, execute_plan, task_model
 
@@ -89,6 +90,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     except ValueError as error:
         parser.error(str(error))
     seeds = list(selection.seeds)
+    print("\n".join(current_header(command_line(__spec__.name, argv))))
     print(f"Own plans of the built-in tools, seeds {','.join(map(str, seeds))}\n")
     print(table(run(selection.tasks, selection.tools, seeds)))
 

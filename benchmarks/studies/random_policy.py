@@ -7,7 +7,7 @@ with ``s = first seed + i`` (``env.reset(seed=s)`` and ``env.action_space.seed(s
 prints a Markdown table: the share of episodes that end a success (``info["success"]`` at the
 last step) and that are one at any step, the mean final ``performance`` (the paper's metric)
 and the mean ``info["tool_contact_share"]`` of the episodes whose robot or tool touched a
-task object.
+task object, after the command, the versions and the commit that computed them.
 """
 
 from __future__ import annotations
@@ -20,6 +20,7 @@ import numpy as np
 from tqdm import tqdm
 
 from tooltransfer_env.envs import ENV_IDS
+from tooltransfer_env.provenance import command_line, current_header
 from tooltransfer_env.selection import split_names
 from tooltransfer_env.validation import check_choice
 
@@ -139,6 +140,7 @@ def main(argv: list[str] | None = None) -> None:
         parser.error(str(error))
     rows = run(ids, args.episodes, args.first_seed)
     last = args.first_seed + args.episodes - 1
+    print("\n".join(current_header(command_line(__spec__.name, argv))))
     print(
         f"Random policy (action_space.sample(), default settings), {args.episodes} episodes "
         f"per id, seeds {args.first_seed}-{last}\n"
