@@ -56,6 +56,7 @@ from tooltransfer_env.benchmarks.studies import random_policy
 from tooltransfer_env.envs import ENV_IDS, env_id
 from tooltransfer_env.provenance import commit, header, versions
 from tooltransfer_env.selection import split_names
+from tooltransfer_env.tasks.base import WORKING_SHARE_THRESHOLD
 from tooltransfer_env.validation import check_choice
 
 DEFAULT_IDS = (env_id("hammer", "mug"), env_id("sweep", "mug"), env_id("hook", "mug"))
@@ -368,7 +369,11 @@ def figure(
     random_rows: dict[str, random_policy.Row],
     path: Path,
 ) -> None:
-    """Success and performance against env steps: a column per env id, a line per seed."""
+    """Success, performance and working share against env steps, a column per env id.
+
+    A line per seed; the random policy's success and performance dashed, the working share
+    that success needs dotted.
+    """
     import matplotlib
 
     matplotlib.use("Agg")  # files only; never a window
@@ -376,26 +381,36 @@ def figure(
     from matplotlib.ticker import FuncFormatter
 
     ids = _ordered(runs)
-    fig, axes = plt.subplots(2, len(ids), figsize=(4 * len(ids), 5.5), sharex="col", squeeze=False)
+    fig, axes = plt.subplots(3, len(ids), figsize=(4 * len(ids), 8), sharex="col", squeeze=False)
     for column, identifier in enumerate(ids):
         row = random_rows[identifier]
         for line, (name, random_value) in enumerate(
-            (("success", row.rate("success")), ("performance", row.performance))
+            (
+                ("success", row.rate("success")),
+                ("performance", row.performance),
+                ("working_share", None),
+            )
         ):
             axis = axes[line][column]
             for seed, evaluations in sorted(runs[identifier].items()):
                 steps = [e.steps for e in evaluations]
                 axis.plot(steps, [getattr(e, name) for e in evaluations], label=f"seed {seed}")
-            axis.axhline(random_value, linestyle="--", color="gray", label="random policy")
+            if random_value is None:
+                axis.axhline(
+                    WORKING_SHARE_THRESHOLD, linestyle=":", color="gray", label="success needs"
+                )
+            else:
+                axis.axhline(random_value, linestyle="--", color="gray", label="random policy")
             axis.set_ylim(-0.03, 1.03)
             axis.xaxis.set_major_formatter(FuncFormatter(lambda x, _: f"{x / 1000:g}k"))
             axis.grid(alpha=0.3)
-            axis.set_ylabel(name)
+            axis.set_ylabel(name.replace("_", " "))
             if line == 0:
                 axis.set_title(identifier.split("/")[-1])
-            else:
+            elif line == 2:
                 axis.set_xlabel("env steps")
     axes[0][0].legend(loc="best", fontsize="small")
+    axes[2][0].legend(loc="best", fontsize="small")
     fig.tight_layout()
     fig.savefig(path, dpi=80)
     plt.close(fig)
