@@ -92,8 +92,9 @@ def test_the_report_puts_the_random_policy_beside_each_run_and_draws_the_curves(
     )
     text = page.read_text()
     assert text.startswith("Command: `test`")
-    assert "| ToolTransfer/Hammer-Mug-v2 | random | - | 0% | 0.000 | - |" in text
+    assert "| ToolTransfer/Hammer-Mug-v2 | random | - | 0% | 0.000 | - | - | - | - | - |" in text
     assert "| ToolTransfer/Hammer-Mug-v2 | random seed 0 | 200 |" in text
+    assert "| 0% | 0 of 2 |" in text  # no evaluation reached half its episodes a success
     assert figure.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 

@@ -336,29 +336,31 @@ def page(
         "episode's last step; performance: the mean final `performance`; working share: the "
         'mean final `info["working_contact_share"]`, the share of the contact impulse on the '
         "task objects that the tool's working face delivered (success needs 0.5); best: the "
-        "highest evaluation's success and, if above 0, its steps.",
+        "highest evaluation's success and, if above 0, its steps; ≥ 50 %: the evaluations "
+        "in which at least half the episodes were a success.",
         "",
         "| env id | policy | steps | success | performance | working share "
-        "| best success (at steps) | training wall time | steps/s |",
-        "|---|---|---:|---:|---:|---:|---:|---:|---:|",
+        "| best success (at steps) | evaluations ≥ 50 % | training wall time | steps/s |",
+        "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
     algorithms = {(c.env_id, c.seed): c.algorithm for c in configs}
     for identifier in _ordered(runs):
         row = random_rows[identifier]
         lines.append(
             f"| {identifier} | random | - | {row.rate('success'):.0%} "
-            f"| {row.performance:.3f} | - | - | - | - |"
+            f"| {row.performance:.3f} | - | - | - | - | - |"
         )
         for seed, evaluations in sorted(runs[identifier].items()):
             last = evaluations[-1]
             best = max(evaluations, key=lambda e: (e.success, e.performance))
             rate = last.steps / last.train_seconds if last.train_seconds else 0.0
             at = f" ({best.steps:,})" if best.success else ""
+            held = sum(e.success >= 0.5 for e in evaluations)
             lines.append(
                 f"| {identifier} | {algorithms[identifier, seed]} seed {seed} | {last.steps:,} "
                 f"| {last.success:.0%} "
                 f"| {last.performance:.3f} | {last.working_share:.2f} "
-                f"| {best.success:.0%}{at} "
+                f"| {best.success:.0%}{at} | {held} of {len(evaluations)} "
                 f"| {last.train_seconds / 60:.1f} min | {rate:.0f} |"
             )
     return "\n".join(lines) + "\n"
