@@ -10,9 +10,10 @@ seed ``EVAL_FIRST_SEED + i``; the evaluation's share of episodes that end a succ
 ``working_contact_share`` (how much of the work the tool's working face did, which success
 needs) are one JSON line of ``OUT/<Task>-<Tool>-v2-seed<k>.jsonl``. The random policy plays
 the same seeded episodes through :mod:`~tooltransfer_env.benchmarks.studies.random_policy`,
-and ``--figures-only`` turns the saved evaluations into a Markdown page and a figure (success
-and performance against env steps, one column per task, a line per seed, the random policy
-dashed).
+and every call ends by turning the saved evaluations into a Markdown page and a figure
+(``OUT/rl-baselines.md`` and ``.png`` unless ``--page`` and ``--figure`` are given; success,
+performance and working share against env steps, one column per task, a line per seed, the
+random policy dashed); ``--figures-only`` does only that.
 
 **Why PPO.** The action is a 6-D continuous ``ee_delta`` step, which PPO and SAC both handle;
 the budget is up to 500k env steps per run on one CPU core, and an env step costs 0.5-1.4 ms.
@@ -69,8 +70,9 @@ EVAL_FIRST_SEED = 1000
 DEFAULT_EVAL_EPISODES = 10
 DEFAULT_EVAL_EVERY = 25_000
 DEFAULT_ENVS = 2
-DEFAULT_PAGE = Path("docs/results/rl-baselines.md")
-DEFAULT_FIGURE = Path("docs/results/rl-baselines.png")
+PAGE_NAME = "rl-baselines.md"
+FIGURE_NAME = "rl-baselines.png"
+"""The page and figure written in ``--out`` unless ``--page`` and ``--figure`` say where."""
 
 Policy = Callable[[np.ndarray], np.ndarray]
 """An observation to an action."""
@@ -510,14 +512,20 @@ def parser() -> argparse.ArgumentParser:
         action="store_true",
         help="train nothing: write the page and figure of the runs in --out",
     )
-    result.add_argument("--page", type=Path, default=DEFAULT_PAGE, help="Markdown page written")
-    result.add_argument("--figure", type=Path, default=DEFAULT_FIGURE, help="PNG figure written")
+    result.add_argument(
+        "--page", type=Path, help=f"Markdown page written (default: OUT/{PAGE_NAME})"
+    )
+    result.add_argument(
+        "--figure", type=Path, help=f"PNG figure written (default: OUT/{FIGURE_NAME})"
+    )
     return result
 
 
 def main(argv: list[str] | None = None, make_learner: LearnerFactory | None = None) -> None:
     """Command-line entry point; ``make_learner`` replaces PPO (default: :func:`ppo_factory`)."""
     args = parser().parse_args(argv)
+    args.page = args.page or args.out / PAGE_NAME  # not in the checkout: it would mark it dirty
+    args.figure = args.figure or args.out / FIGURE_NAME
     command = "python -m tooltransfer_env.benchmarks.studies.rl_baselines " + " ".join(
         sys.argv[1:] if argv is None else argv
     )
