@@ -122,6 +122,21 @@ def cell_selection(
     return CellSelection(**chosen)
 
 
+def add_own_plan_options(parser: argparse.ArgumentParser) -> None:
+    """Add ``--tasks``, ``--tools`` and ``--seeds`` (default 0-4) for built-in tools' own plans."""
+    add_cell_options(
+        parser,
+        ("tasks", "tools", "seeds"),
+        {"seeds": FIVE_SEEDS},
+        {"tools": "comma-separated built-in tools (default: all)"},
+    )
+
+
+def own_plan_selection(args: argparse.Namespace) -> CellSelection:
+    """:func:`cell_selection` of :func:`add_own_plan_options`: tools must be built-in ones."""
+    return cell_selection(args, {"tools": tools.BUILTIN_TOOLS})
+
+
 def _seeds(texts: tuple[str, ...]) -> tuple[int, ...]:
     try:
         seeds = tuple(int(text) for text in texts)

@@ -19,10 +19,9 @@ from dataclasses import dataclass
 import gymnasium as gym
 from tqdm import tqdm
 
-from tooltransfer_env import tools
 from tooltransfer_env.envs import env_id
 from tooltransfer_env.provenance import command_line, current_header
-from tooltransfer_env.selection import FIVE_SEEDS, add_cell_options, cell_selection
+from tooltransfer_env.selection import add_own_plan_options, own_plan_selection
 from tooltransfer_env.skills.demos import Execution, demonstrate, execute_plan, task_model
 
 
@@ -78,15 +77,10 @@ def table(rows: Sequence[Row]) -> str:
 def main(argv: Sequence[str] | None = None) -> None:
     """Command-line entry point."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    add_cell_options(
-        parser,
-        ("tasks", "tools", "seeds"),
-        {"seeds": FIVE_SEEDS},
-        {"tools": "comma-separated built-in tools (default: all)"},
-    )
+    add_own_plan_options(parser)
     args = parser.parse_args(argv)
     try:
-        selection = cell_selection(args, {"tools": tools.BUILTIN_TOOLS})
+        selection = own_plan_selection(args)
     except ValueError as error:
         parser.error(str(error))
     seeds = list(selection.seeds)

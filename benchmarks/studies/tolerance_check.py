@@ -35,7 +35,7 @@ from tooltransfer_env import tasks, tools
 from tooltransfer_env.benchmarks.grid import worker_cache
 from tooltransfer_env.geometry import Array
 from tooltransfer_env.provenance import commit, versions
-from tooltransfer_env.selection import FIVE_SEEDS, add_cell_options, cell_selection
+from tooltransfer_env.selection import add_own_plan_options, own_plan_selection
 from tooltransfer_env.skills.demos import execute_plan
 from tooltransfer_env.skills.plan import Plan
 from tooltransfer_env.tasks.base import SUCCESS_THRESHOLD, TeachingTolerance
@@ -180,12 +180,7 @@ def _numbers(text: str) -> list[float]:
 def main(argv: list[str] | None = None) -> None:
     """Command-line entry point."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    add_cell_options(
-        parser,
-        ("tasks", "tools", "seeds"),
-        {"seeds": FIVE_SEEDS},
-        {"tools": "comma-separated built-in tools (default: all)"},
-    )
+    add_own_plan_options(parser)
     parser.add_argument("--scales", default="1", help="comma-separated multiples of each corner")
     parser.add_argument(
         "--combined", action="store_true", help="also the outer corners (every axis at once)"
@@ -196,7 +191,7 @@ def main(argv: list[str] | None = None) -> None:
     if any(scale < 0 for scale in scales):
         parser.error(f"--scales must be >= 0; got {args.scales}")
     try:
-        selection = cell_selection(args, {"tools": tools.BUILTIN_TOOLS})
+        selection = own_plan_selection(args)
     except ValueError as error:
         parser.error(str(error))
     seeds = list(selection.seeds)
