@@ -41,7 +41,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import sys
 import time
 from collections import defaultdict
 from collections.abc import Callable, Iterable, Sequence
@@ -55,7 +54,7 @@ from tqdm import tqdm
 
 from tooltransfer_env.benchmarks.studies import random_policy
 from tooltransfer_env.envs import ENV_IDS, env_id
-from tooltransfer_env.provenance import commit, header, versions
+from tooltransfer_env.provenance import command_line, commit, header, versions
 from tooltransfer_env.selection import split_names
 from tooltransfer_env.tasks.base import WORKING_SHARE_THRESHOLD
 from tooltransfer_env.validation import check_choice
@@ -526,9 +525,7 @@ def main(argv: list[str] | None = None, make_learner: LearnerFactory | None = No
     args = parser().parse_args(argv)
     args.page = args.page or args.out / PAGE_NAME  # not in the checkout: it would mark it dirty
     args.figure = args.figure or args.out / FIGURE_NAME
-    command = "python -m tooltransfer_env.benchmarks.studies.rl_baselines " + " ".join(
-        sys.argv[1:] if argv is None else argv
-    )
+    command = command_line(__spec__.name, argv)
     if not args.figures_only:
         learner_factory = make_learner or ppo_factory(args.envs)
         args.out.mkdir(parents=True, exist_ok=True)
@@ -552,10 +549,9 @@ def main(argv: list[str] | None = None, make_learner: LearnerFactory | None = No
                     os.cpu_count() or 1,
                 )
                 train_run(config, args.out, learner_factory, progress)
-    report_command = (
-        f"python -m tooltransfer_env.benchmarks.studies.rl_baselines --out {args.out} "
-        f"--figures-only --page {args.page} --figure {args.figure}"
-    )
+    report_arguments = ["--out", args.out, "--figures-only", "--page", args.page]
+    report_arguments += ["--figure", args.figure]
+    report_command = command_line(__spec__.name, [str(a) for a in report_arguments])
     report(args.out, args.page, args.figure, report_command)
     print(f"wrote {args.page} and {args.figure}")
 
